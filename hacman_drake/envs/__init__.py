@@ -1,0 +1,41 @@
+"""Gymnasium envs. `make_env(variant)` is the one way learners and CLIs get an env.
+
+Variants map a name to a factory so that training code never imports a specific engine.
+Factories are registered lazily (strings) so importing this module does not import Drake.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Callable
+
+import gymnasium as gym
+
+# variant name -> "module:function(seed=..., **overrides) -> gym.Env"
+VARIANTS: dict[str, str] = {
+    "single-planar": "hacman_drake.envs.pose_alignment:make_variant",
+    "single-6d-fixed-init": "hacman_drake.envs.pose_alignment:make_variant",
+    "single-6d": "hacman_drake.envs.pose_alignment:make_variant",
+}
+
+
+def register_variant(name: str, target: str) -> None:
+    VARIANTS[name] = target
+
+
+def _resolve(target: str) -> Callable[..., gym.Env]:
+    module, fn = target.split(":")
+    return getattr(importlib.import_module(module), fn)
+
+
+def make_env(variant: str, seed: int | None = None, **overrides: Any) -> gym.Env:
+    """Build the env for a named task variant (see VARIANTS) with config overrides."""
+    if variant not in VARIANTS:
+        raise KeyError(f"unknown env variant {variant!r}; known: {sorted(VARIANTS)}")
+    return _resolve(VARIANTS[variant])(variant=variant, seed=seed, **overrides)
+
+
+gym.register(
+    id="hacman_drake/PoseAlignment-v0",
+    entry_point="hacman_drake.envs.pose_alignment:PoseAlignmentEnv",
+)

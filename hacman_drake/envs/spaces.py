@@ -1,0 +1,66 @@
+"""The observation and action contract shared by every HACMan env (Drake, MuJoCo twin, toy).
+
+Keeping it in one place is what lets learners, policies and envs be swapped freely.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+OBS_KEYS = ("points", "normals", "flow", "object_mask", "valid")
+
+
+def observation_space(num_points: int) -> gym.spaces.Dict:
+    """Fixed-size point-set observation; `valid` marks padding, `object_mask` the object points."""
+    n = num_points
+    vec = gym.spaces.Box(-np.inf, np.inf, (n, 3), np.float32)
+    return gym.spaces.Dict(
+        {
+            "points": vec,
+            "normals": gym.spaces.Box(-1.0, 1.0, (n, 3), np.float32),
+            "flow": vec,
+            "object_mask": gym.spaces.Box(0.0, 1.0, (n,), np.float32),
+            "valid": gym.spaces.Box(0.0, 1.0, (n,), np.float32),
+        }
+    )
+
+
+def action_space(num_points: int) -> gym.spaces.Dict:
+    """Contact point (index into the observed points) + motion parameters in [-1, 1]^3."""
+    return gym.spaces.Dict(
+        {
+            "point": gym.spaces.Discrete(num_points),
+            "motion": gym.spaces.Box(-1.0, 1.0, (3,), np.float32),
+        }
+    )
+
+
+class InvalidActionError(ValueError):
+    """An action the env cannot execute: not an object point, out of range, or NaN."""
+
+
+def validate_action(action: dict, obs: dict) -> tuple[int, np.ndarray]:
+    """Return (point index, motion) or raise InvalidActionError with a message a user can act on."""
+    if not isinstance(action, dict) or "point" not in action or "motion" not in action:
+        raise InvalidActionError(f"action must be a dict with 'point' and 'motion', got {action!r}")
+    try:
+        idx = int(np.asarray(action["point"]).item())
+    except (TypeError, ValueError) as err:
+        raise InvalidActionError(f"action['point'] must be an integer index, got {action['point']!r}") from err
+    n = obs["points"].shape[0]
+    if not 0 <= idx < n:
+        raise InvalidActionError(f"action['point']={idx} is outside [0, {n})")
+    if obs["valid"][idx] < 0.5 or obs["object_mask"][idx] < 0.5:
+        raise InvalidActionError(
+            f"action['point']={idx} is not a valid object point (valid={obs['valid'][idx]:.0f}, "
+            f"object_mask={obs['object_mask'][idx]:.0f}); choose among object points"
+        )
+    motion = np.asarray(action["motion"], dtype=np.float64).reshape(-1)
+    if motion.shape != (3,):
+        raise InvalidActionError(f"action['motion'] must have 3 entries, got shape {motion.shape}")
+    if not np.all(np.isfinite(motion)):
+        raise InvalidActionError(f"action['motion'] has non-finite entries: {motion}")
+    if np.any(np.abs(motion) > 1.0 + 1e-6):
+        raise InvalidActionError(f"action['motion'] must lie in [-1, 1]^3, got {motion}")
+    return idx, motion
