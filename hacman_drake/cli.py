@@ -20,20 +20,19 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     # Only import the module of the command asked for, so `demo` never imports torch training code.
     wanted = argv[0] if argv and argv[0] in COMMANDS else None
-    seen = set()
-    for name, module in COMMANDS.items():
-        if wanted is not None and name != wanted:
-            sub.add_parser(name)
+    for module in dict.fromkeys(COMMANDS.values()):
+        names = [n for n, m in COMMANDS.items() if m == module]
+        if wanted is not None and wanted not in names:
+            for name in names:  # listed in --help, never imported
+                sub.add_parser(name)
             continue
-        if module in seen:
-            continue
-        seen.add(module)
         try:
             importlib.import_module(module).add_parser(sub)
         except ModuleNotFoundError as err:
             if err.name != module:
                 raise
-            sub.add_parser(name, help="(not available in this build)")
+            for name in names:
+                sub.add_parser(name, help="(not available in this build)")
     return parser
 
 
