@@ -16,6 +16,10 @@ VARIANTS: dict[str, str] = {
     "single-planar": "hacman_drake.envs.pose_alignment:make_variant",
     "single-6d-fixed-init": "hacman_drake.envs.pose_alignment:make_variant",
     "single-6d": "hacman_drake.envs.pose_alignment:make_variant",
+    "all-6d": "hacman_drake.envs.pose_alignment:make_variant",
+    # kinematic toy (no physics) for fast learning checks
+    "toy-planar": "hacman_drake.envs.toy:make_variant",
+    "toy-6d": "hacman_drake.envs.toy:make_variant",
 }
 
 
