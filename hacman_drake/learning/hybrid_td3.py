@@ -1,0 +1,169 @@
+"""Hybrid TD3 (HACMan Section 5.2): critic map + actor map with a softmax location policy.
+
+The location policy enters the update in two places, both over valid object points only:
+  actor loss  J = -sum_i pi_loc(x_i|s) Q1(f_i(s), pi_i(s))
+  target      y = r + gamma (1 - terminated) sum_i pi_loc(x_i|s') min_k Q'_k(f'_i(s'), pi'_i(s') + eps)
+with y clamped to the return bounds. Truncated episodes bootstrap; terminated ones do not.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+
+from hacman_drake.learning.configs import Config
+from hacman_drake.learning.networks import ActorMap, CriticMap, ObsBatch
+
+
+def location_weights(q_bn: torch.Tensor, candidates_bn: torch.Tensor, beta: float, mode: str = "softmax") -> torch.Tensor:
+    """pi_loc over candidate points: softmax(Q/beta) ("softmax") or uniform ("random"); 0 elsewhere.
+
+    A sample without candidates gets all-zero weights (it then contributes nothing).
+    """
+    if mode == "random":
+        w = candidates_bn.to(q_bn.dtype)
+        return w / w.sum(-1, keepdim=True).clamp_min(1.0)
+    logits = (q_bn / beta).masked_fill(~candidates_bn, float("-inf"))
+    any_b1 = candidates_bn.any(-1, keepdim=True)
+    logits = torch.where(any_b1, logits, torch.zeros_like(logits))
+    return torch.softmax(logits, dim=-1) * any_b1.to(q_bn.dtype)
+
+
+def hybrid_target(q1_next_bn: torch.Tensor, q2_next_bn: torch.Tensor, candidates_next_bn: torch.Tensor,
+                  reward_b: torch.Tensor, terminated_b: torch.Tensor, gamma: float, beta: float,
+                  q_clamp: tuple[float, float], mode: str = "softmax") -> torch.Tensor:
+    """y = clamp(r + gamma (1-terminated) E_{pi_loc(s')}[min(Q1', Q2')], q_clamp)."""
+    qmin_bn = torch.minimum(q1_next_bn, q2_next_bn)
+    w_bn = location_weights(qmin_bn, candidates_next_bn, beta, mode)
+    v_b = (w_bn * qmin_bn.masked_fill(~candidates_next_bn, 0.0)).sum(-1)
+    y_b = reward_b + gamma * (1.0 - terminated_b.float()) * v_b
+    return y_b.clamp(q_clamp[0], q_clamp[1])
+
+
+def hybrid_actor_loss(q1_bn: torch.Tensor, candidates_bn: torch.Tensor, beta: float, mode: str = "softmax") -> torch.Tensor:
+    """-mean_b sum_i pi_loc_i Q1_i with pi_loc treated as a constant (it weights, it is not trained)."""
+    w_bn = location_weights(q1_bn.detach(), candidates_bn, beta, mode)
+    return -(w_bn * q1_bn.masked_fill(~candidates_bn, 0.0)).sum(-1).mean()
+
+
+@dataclass
+class Batch:
+    obs: ObsBatch
+    next_obs: ObsBatch
+    point_b: torch.Tensor  # long, index into the learner's points
+    motion_b3: torch.Tensor
+    reward_b: torch.Tensor
+    terminated_b: torch.Tensor
+
+
+def _grad_norm(params) -> float:
+    total = torch.zeros(())
+    for p in params:
+        if p.grad is not None:
+            total = total + p.grad.detach().float().square().sum().cpu()
+    return float(total.sqrt())
+
+
+class HybridTD3:
+    """Owns actor/critic maps, their targets and optimisers; `update` does one critic step (+ delayed actor)."""
+
+    def __init__(self, cfg: Config, device: torch.device | str = "cpu", seed: int = 0):
+        self.cfg = cfg
+        self.device = torch.device(device)
+        torch.manual_seed(seed)
+        self.actor = ActorMap(cfg.network).to(self.device)
+        self.critic = CriticMap(cfg.network).to(self.device)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.algo.lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.algo.lr)
+        self.gen = torch.Generator(device=self.device).manual_seed(seed + 1)
+        self.critic_updates = 0
+        self.actor_updates = 0
+
+    # ------------------------------------------------------------------ acting
+    @torch.no_grad()
+    def point_values(self, obs: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """(Q1 map (B,N), motion map (B,N,3)) of the online networks, for acting and logging."""
+        motion_bn3 = self.actor(obs.x_bnc, obs.plan)
+        q1_bn = self.critic.q1_only(self.critic.features(obs.x_bnc, obs.plan), motion_bn3)
+        return q1_bn, motion_bn3
+
+    # ------------------------------------------------------------------ learning
+    def update(self, batch: Batch) -> dict[str, float]:
+        a = self.cfg.algo
+        with torch.no_grad():
+            nxt = batch.next_obs
+            m_next = self.actor_target(nxt.x_bnc, nxt.plan)
+            noise = (torch.randn(m_next.shape, generator=self.gen, device=self.device) * a.target_noise)
+            m_next = (m_next + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
+            q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
+            y_b = hybrid_target(q1n, q2n, nxt.candidates_bn, batch.reward_b, batch.terminated_b,
+                                a.gamma, a.beta, a.q_clamp, a.location_policy)
+        f_bnc = self.critic.features(batch.obs.x_bnc, batch.obs.plan)
+        f_bc = f_bnc[torch.arange(f_bnc.shape[0], device=self.device), batch.point_b]
+        q1_b, q2_b = self.critic.q(f_bc, batch.motion_b3)
+        critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        critic_gn = _grad_norm(self.critic.parameters())
+        if a.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), a.grad_clip)
+        self.critic_opt.step()
+        self.critic_updates += 1
+        out = {"critic_loss": float(critic_loss), "q_mean": float(q1_b.mean()), "target_mean": float(y_b.mean()),
+               "critic_grad_norm": critic_gn}
+        if self.critic_updates % a.policy_delay == 0:
+            out.update(self._actor_step(batch.obs))
+            self._soft_update()
+        return out
+
+    def _actor_step(self, obs: ObsBatch) -> dict[str, float]:
+        a = self.cfg.algo
+        with torch.no_grad():  # critic features do not depend on the actor
+            f_bnc = self.critic.features(obs.x_bnc, obs.plan)
+        motion_bn3 = self.actor(obs.x_bnc, obs.plan)
+        q1_bn = self.critic.q1_only(f_bnc, motion_bn3)
+        loss = hybrid_actor_loss(q1_bn, obs.candidates_bn, a.beta, a.location_policy)
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        gn = _grad_norm(self.actor.parameters())
+        if a.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), a.grad_clip)
+        self.actor_opt.step()
+        self.critic.zero_grad(set_to_none=True)  # the actor pass left grads on the Q head
+        self.actor_updates += 1
+        return {"actor_loss": float(loss), "actor_grad_norm": gn}
+
+    @torch.no_grad()
+    def _soft_update(self) -> None:
+        tau = self.cfg.algo.tau
+        for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+            for p, tp in zip(net.parameters(), tgt.parameters()):
+                tp.lerp_(p, tau)
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(), "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
+            "counters": torch.tensor([self.critic_updates, self.actor_updates]),
+            "gen": self.gen.get_state(),
+        }
+
+    def load_state_dict(self, sd: dict, weights_only: bool = False) -> None:
+        """Load networks (and, unless weights_only, optimisers, counters and noise RNG)."""
+        self.actor.load_state_dict(sd["actor"])
+        self.critic.load_state_dict(sd["critic"])
+        self.actor_target.load_state_dict(sd.get("actor_target", sd["actor"]))
+        self.critic_target.load_state_dict(sd.get("critic_target", sd["critic"]))
+        if weights_only:
+            return
+        self.actor_opt.load_state_dict(sd["actor_opt"])
+        self.critic_opt.load_state_dict(sd["critic_opt"])
+        self.critic_updates, self.actor_updates = (int(v) for v in sd["counters"])
+        self.gen.set_state(sd["gen"])

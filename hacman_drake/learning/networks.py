@@ -1,0 +1,72 @@
+"""Actor map (per-point motion) and twin critic map (per-point Q) on separate PointNet++ backbones."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from hacman_drake.learning.configs import NetworkConfig
+from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_plan, mlp
+
+IN_FEATURES = 4  # object mask + goal flow xyz (xyz itself enters through the SA layers)
+
+
+def point_features(flow_bn3: torch.Tensor, object_mask_bn: torch.Tensor, valid_bn: torch.Tensor,
+                   scale_b: torch.Tensor) -> torch.Tensor:
+    """[object mask, flow] per point; flow scaled like the positions so geometry stays consistent."""
+    v = valid_bn.to(flow_bn3.dtype).unsqueeze(-1)
+    flow = flow_bn3 / scale_b.view(-1, 1, 1) * v
+    return torch.cat([object_mask_bn.to(flow_bn3.dtype).unsqueeze(-1) * v, flow], dim=-1)
+
+
+class ActorMap(nn.Module):
+    """Per-point motion parameters in [-1, 1]^3 (or one vector for all points: "No Actor Map")."""
+
+    def __init__(self, cfg: NetworkConfig):
+        super().__init__()
+        self.backbone = PointNet2Seg(IN_FEATURES, cfg.backbone)
+        self.per_point = cfg.actor_map
+        in_dim = self.backbone.out_dim if self.per_point else self.backbone.global_dim
+        self.head = mlp([in_dim] + cfg.actor_mlp + [3], last_act=False)
+
+    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+        f_bnc, g_bc = self.backbone(x_bnc, plan)
+        if self.per_point:
+            return torch.tanh(self.head(f_bnc))
+        return torch.tanh(self.head(g_bc)).unsqueeze(1).expand(-1, f_bnc.shape[1], -1)
+
+
+class CriticMap(nn.Module):
+    """Per-point features f_i and twin heads Q_k(f_i, a_i), each an MLP over [f_i, a_i]."""
+
+    def __init__(self, cfg: NetworkConfig):
+        super().__init__()
+        self.backbone = PointNet2Seg(IN_FEATURES, cfg.backbone)
+        d = self.backbone.out_dim + 3
+        self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+        self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+
+    def features(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+        return self.backbone(x_bnc, plan)[0]
+
+    def q(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = torch.cat([f_bnc, a_bn3], dim=-1)
+        return self.q1(h).squeeze(-1), self.q2(h).squeeze(-1)
+
+    def q1_only(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> torch.Tensor:
+        return self.q1(torch.cat([f_bnc, a_bn3], dim=-1)).squeeze(-1)
+
+
+class ObsBatch:
+    """A batch of learner observations as tensors plus the shared sampling plan."""
+
+    def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig):
+        self.valid_bn = valid_bn.bool()
+        self.candidates_bn = self.valid_bn & (object_mask_bn > 0.5)
+        self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone)
+        self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
+
+    @classmethod
+    def from_arrays(cls, obs: dict, cfg: NetworkConfig, device: torch.device) -> "ObsBatch":
+        t = {k: torch.as_tensor(obs[k], device=device) for k in ("points", "flow", "object_mask", "valid")}
+        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg)

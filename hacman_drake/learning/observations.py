@@ -1,0 +1,51 @@
+"""Env observation -> the learner's fixed-size point set (what the networks see and the buffer stores).
+
+The env may return many points; the learner keeps `num_object_points` object points and
+`num_background_points` background points (padding with valid=0 when short) and remembers which
+env index each kept point came from, so a chosen point maps back to an env action.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hacman_drake.learning.configs import ObsConfig
+
+LEARNER_KEYS = ("points", "flow", "object_mask", "valid")
+
+
+def _pick(idx: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    if len(idx) <= n:
+        return idx
+    return np.sort(rng.choice(idx, size=n, replace=False))
+
+
+def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Subsample object/background points; returns arrays + `index` (env index, -1 for padding)."""
+    valid = np.asarray(obs["valid"]) > 0.5
+    obj = valid & (np.asarray(obs["object_mask"]) > 0.5)
+    if cfg.num_object_points <= 0:
+        keep = np.arange(len(valid))
+        size = len(valid)
+    else:
+        keep = np.concatenate([_pick(np.flatnonzero(obj), cfg.num_object_points, rng),
+                               _pick(np.flatnonzero(valid & ~obj), cfg.num_background_points, rng)])
+        size = cfg.num_object_points + cfg.num_background_points
+    k = len(keep)
+    out = {
+        "points": np.zeros((size, 3), np.float32),
+        "flow": np.zeros((size, 3), np.float32),
+        "object_mask": np.zeros(size, np.float32),
+        "valid": np.zeros(size, np.float32),
+        "index": np.full(size, -1, np.int64),
+    }
+    out["points"][:k] = obs["points"][keep]
+    out["flow"][:k] = obs["flow"][keep]
+    out["object_mask"][:k] = obj[keep]
+    out["valid"][:k] = valid[keep]
+    out["index"][:k] = keep
+    return out
+
+
+def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return {k: np.stack([o[k] for o in obs_list]) for k in LEARNER_KEYS}

@@ -1,0 +1,66 @@
+"""The hybrid target and actor loss on three points with hand-computed values."""
+
+import math
+
+import torch
+
+from hacman_drake.learning.hybrid_td3 import hybrid_actor_loss, hybrid_target, location_weights
+
+CAND = torch.tensor([[True, True, False]])  # third point is background
+
+
+def test_softmax_weights_with_temperature_and_background_masked():
+    q = torch.tensor([[-1.0, -1.1, 100.0]])  # a huge background Q must be ignored
+    w = location_weights(q, CAND, beta=0.1)
+    e = math.exp(-1.0)
+    torch.testing.assert_close(w, torch.tensor([[1 / (1 + e), e / (1 + e), 0.0]]))
+
+
+def test_uniform_weights_for_random_location_ablation():
+    w = location_weights(torch.tensor([[3.0, -7.0, 1.0]]), CAND, beta=0.1, mode="random")
+    torch.testing.assert_close(w, torch.tensor([[0.5, 0.5, 0.0]]))
+
+
+def test_target_uses_softmax_over_min_of_twin_q():
+    q1 = torch.tensor([[-1.0, -1.1, 50.0]])
+    q2 = torch.tensor([[-0.9, -1.3, 60.0]])
+    # min = [-1, -1.3]; softmax(min/0.1) = [1, e^-3] / (1 + e^-3)
+    e3 = math.exp(-3.0)
+    v = (-1.0 * 1 + -1.3 * e3) / (1 + e3)
+    y = hybrid_target(q1, q2, CAND, torch.tensor([-0.5]), torch.tensor([False]), 0.99, 0.1, (-20.0, 0.0))
+    torch.testing.assert_close(y, torch.tensor([-0.5 + 0.99 * v]))
+    assert abs(float(y) - (-1.5040857)) < 1e-5
+
+
+def test_target_terminal_no_bootstrap_and_gamma_zero_greedy():
+    q = torch.tensor([[-3.0, -4.0, -5.0]])
+    y_term = hybrid_target(q, q, CAND, torch.tensor([-0.2]), torch.tensor([True]), 0.99, 0.1, (-20.0, 0.0))
+    y_greedy = hybrid_target(q, q, CAND, torch.tensor([-0.2]), torch.tensor([False]), 0.0, 0.1, (-20.0, 0.0))
+    torch.testing.assert_close(y_term, torch.tensor([-0.2]))
+    torch.testing.assert_close(y_greedy, torch.tensor([-0.2]))
+
+
+def test_target_clamped_to_return_bounds():
+    q = torch.tensor([[-30.0, -30.0, 0.0], [5.0, 5.0, 0.0]])
+    cand = CAND.expand(2, 3)
+    y = hybrid_target(q, q, cand, torch.tensor([-1.0, 1.0]), torch.tensor([False, False]), 0.99, 0.1, (-20.0, 0.0))
+    torch.testing.assert_close(y, torch.tensor([-20.0, 0.0]))
+
+
+def test_actor_loss_weights_per_point_q_and_only_trains_through_q():
+    q = torch.tensor([[-1.0, -1.1, 100.0]], requires_grad=True)
+    loss = hybrid_actor_loss(q, CAND, beta=0.1)
+    e = math.exp(-1.0)
+    w0, w1 = 1 / (1 + e), e / (1 + e)
+    assert abs(float(loss) - (w0 * 1.0 + w1 * 1.1)) < 1e-6
+    loss.backward()
+    # pi_loc is a constant weight: dJ/dQ_i = -pi_loc_i, and 0 on background
+    torch.testing.assert_close(q.grad, torch.tensor([[-w0, -w1, 0.0]]))
+
+
+def test_sample_without_candidates_contributes_nothing():
+    q = torch.tensor([[-1.0, -2.0, -3.0]])
+    none = torch.zeros(1, 3, dtype=torch.bool)
+    assert float(location_weights(q, none, 0.1).sum()) == 0.0
+    y = hybrid_target(q, q, none, torch.tensor([-0.3]), torch.tensor([False]), 0.99, 0.1, (-20.0, 0.0))
+    torch.testing.assert_close(y, torch.tensor([-0.3]))

@@ -1,0 +1,89 @@
+"""Dense sampling operators against brute-force references (padding respected)."""
+
+import numpy as np
+import pytest
+import torch
+
+from hacman_drake.learning.configs import cpu_small
+from hacman_drake.learning.pointnet2 import (PointNet2Seg, ball_query, build_plan, farthest_point_sample,
+                                             knn_weights, interpolate)
+
+
+def _cloud(seed, b=3, n=40):
+    g = torch.Generator().manual_seed(seed)
+    pos = torch.rand(b, n, 3, generator=g)
+    valid = torch.rand(b, n, generator=g) > 0.25
+    valid[:, 5] = True
+    return pos, valid
+
+
+def _fps_ref(pos, valid, m):
+    idx = [int(np.flatnonzero(valid)[0])]
+    cand = np.flatnonzero(valid)
+    while len(idx) < min(m, len(cand)):
+        d = np.min(((pos[cand][:, None] - pos[idx][None]) ** 2).sum(-1), axis=1)
+        idx.append(int(cand[np.argmax(d)]))
+    return idx
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fps_matches_reference_and_skips_padding(seed):
+    pos, valid = _cloud(seed)
+    idx, vmask = farthest_point_sample(pos, valid, 12)
+    for b in range(pos.shape[0]):
+        ref = _fps_ref(pos[b].double().numpy(), valid[b].numpy(), 12)
+        assert idx[b, : len(ref)].tolist() == ref
+        assert valid[b, idx[b]].all()
+        assert vmask[b].all()
+
+
+def test_fps_marks_surplus_centroids_invalid():
+    pos = torch.rand(1, 10, 3)
+    valid = torch.zeros(1, 10, dtype=torch.bool)
+    valid[0, [2, 4, 7]] = True
+    idx, vmask = farthest_point_sample(pos, valid, 5)
+    assert set(idx[0, :3].tolist()) == {2, 4, 7}
+    assert vmask[0].tolist() == [True, True, True, False, False]
+    assert valid[0, idx[0]].all()
+
+
+def test_ball_query_matches_reference():
+    pos, valid = _cloud(2, n=60)
+    centers = pos[:, :7]
+    r, k = 0.35, 6
+    idx, mask = ball_query(pos, valid, centers, r, k)
+    for b in range(pos.shape[0]):
+        for m in range(7):
+            d = ((pos[b] - centers[b, m]) ** 2).sum(-1)
+            ref = [i for i in range(60) if valid[b, i] and d[i] <= r * r][:k]
+            assert idx[b, m][mask[b, m]].tolist() == ref
+
+
+def test_knn_interpolation_matches_reference():
+    pos, valid = _cloud(3, n=30)
+    dst = torch.rand(3, 11, 3)
+    feat = torch.randn(3, 30, 5)
+    idx, w = knn_weights(pos, valid, dst, 3)
+    out = interpolate(feat, idx, w)
+    for b in range(3):
+        for j in range(11):
+            d = ((pos[b] - dst[b, j]) ** 2).sum(-1).double()
+            d[~valid[b]] = float("inf")
+            near = torch.argsort(d)[:3]
+            wr = 1.0 / d[near]
+            ref = (feat[b, near].double() * (wr / wr.sum())[:, None]).sum(0)
+            torch.testing.assert_close(out[b, j].double(), ref, rtol=1e-4, atol=1e-5)
+
+
+def test_backbone_ignores_padding_content():
+    """Changing padded points' coordinates/features must not change valid points' outputs."""
+    cfg = cpu_small().network.backbone
+    torch.manual_seed(0)
+    net = PointNet2Seg(4, cfg)
+    pos, valid = _cloud(4, b=2, n=64)
+    x = torch.randn(2, 64, 4) * valid.unsqueeze(-1)
+    out1, _ = net(x, build_plan(pos, valid, cfg))
+    pos2 = torch.where(valid.unsqueeze(-1), pos, torch.full_like(pos, 0.5))
+    out2, _ = net(x, build_plan(pos2, valid, cfg))
+    torch.testing.assert_close(out1[valid], out2[valid])
+    assert out1.shape == (2, 64, cfg.fp1_mlp[-1])
