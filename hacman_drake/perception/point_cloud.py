@@ -1,0 +1,166 @@
+"""Depth images to the fixed-size, segmented, normal-carrying point set the policy observes.
+
+Pure numpy/Open3D functions so the Drake observer system, the MuJoCo twin and the hardware path
+all run the very same code. Shapes: `_hw` images, `_m3` clouds of M points, `_n` fixed-size sets.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import open3d as o3d
+
+# Drake's label for pixels that see no geometry, and for geometry without a label.
+LABEL_EMPTY = 32766
+LABEL_DONT_CARE = 32764
+
+
+@dc.dataclass
+class PerceptionConfig:
+    """How clouds are built and sampled (Appendix A.4 of the paper: 5 mm object, 2 cm background voxels)."""
+
+    object_voxel: float = 0.005
+    background_voxel: float = 0.02
+    num_object_points: int = 400
+    num_background_points: int = 400
+    normal_radius: float = 0.015
+    normal_max_nn: int = 30
+    # Pixels with depth beyond this are dropped (table far behind the bin, background walls).
+    max_depth: float = 1.8
+
+
+@dc.dataclass
+class CameraFrame:
+    """One camera's images with the geometry to lift them into the world frame."""
+
+    depth_hw: np.ndarray  # float32 metres; non-finite or 0 where invalid
+    K: np.ndarray  # 3x3 intrinsics
+    X_WC: np.ndarray  # 4x4 camera pose in world
+    label_hw: np.ndarray | None = None  # int labels (simulation only)
+
+    @property
+    def position_W(self) -> np.ndarray:
+        return self.X_WC[:3, 3]
+
+
+def depth_to_points(frame: CameraFrame, max_depth: float) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project valid depth pixels: returns (points_W_m3, flat pixel indices of those points)."""
+    depth = np.asarray(frame.depth_hw, dtype=np.float32).reshape(frame.depth_hw.shape[0], -1)
+    h, w = depth.shape
+    flat = depth.reshape(-1)
+    idx = np.flatnonzero(np.isfinite(flat) & (flat > 0.0) & (flat < max_depth))
+    z = flat[idx].astype(np.float64)
+    v, u = np.divmod(idx, w)
+    K = frame.K
+    x = (u - K[0, 2]) * z / K[0, 0]
+    y = (v - K[1, 2]) * z / K[1, 1]
+    p_C = np.stack([x, y, z], axis=1)
+    p_W = p_C @ frame.X_WC[:3, :3].T + frame.X_WC[:3, 3]
+    return p_W, idx
+
+
+def voxel_downsample(points_m3: np.ndarray, voxel: float, tags_m: np.ndarray | None = None):
+    """Average the points of each voxel; a voxel keeps the tag (e.g. camera index) of its first point.
+
+    Deterministic (sorted voxel keys), unlike a hash-map downsample whose order depends on insertion.
+    """
+    if len(points_m3) == 0:
+        return points_m3.reshape(0, 3), (None if tags_m is None else tags_m[:0])
+    keys = np.floor(points_m3 / voxel).astype(np.int64)
+    _, first, inverse, counts = np.unique(keys, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    sums = np.zeros((len(counts), 3))
+    np.add.at(sums, inverse, points_m3)
+    centres = sums / counts[:, None]
+    return centres, (None if tags_m is None else tags_m[first])
+
+
+def estimate_normals(points_m3: np.ndarray, view_points_m3: np.ndarray, radius: float, max_nn: int) -> np.ndarray:
+    """Open3D PCA normals, each flipped to face the camera that saw the point.
+
+    A surface seen by a camera faces it, so this orients normals outward without assuming convexity.
+    """
+    if len(points_m3) == 0:
+        return points_m3.copy()
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points_m3))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
+    normals = np.asarray(pcd.normals).copy()
+    flip = np.einsum("ij,ij->i", normals, view_points_m3 - points_m3) < 0.0
+    normals[flip] *= -1.0
+    return normals
+
+
+def crop_box(points_m3: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points inside an axis-aligned box."""
+    return np.all((points_m3 >= lower) & (points_m3 <= upper), axis=1)
+
+
+@dc.dataclass
+class SegmentedCloud:
+    """Object and background clouds before fixed-size sampling."""
+
+    object_points_m3: np.ndarray
+    object_normals_m3: np.ndarray
+    background_points_m3: np.ndarray
+
+
+def segment_and_downsample(
+    frames: list[CameraFrame],
+    workspace_lower: np.ndarray,
+    workspace_upper: np.ndarray,
+    config: PerceptionConfig,
+    object_labels: set[int] | None = None,
+    object_region: tuple[np.ndarray, np.ndarray] | None = None,
+) -> SegmentedCloud:
+    """Merge cameras, split object from background, voxelise each, estimate object normals.
+
+    The object is either the pixels whose label is in `object_labels` (simulation), or, without
+    labels, the points inside `object_region` (the bin interior above the table, as on hardware).
+    """
+    obj_pts, obj_cam, bg_pts = [], [], []
+    for cam_index, frame in enumerate(frames):
+        p_W, idx = depth_to_points(frame, config.max_depth)
+        inside = crop_box(p_W, workspace_lower, workspace_upper)
+        if object_labels is not None:
+            if frame.label_hw is None:
+                raise ValueError("label segmentation needs label images")
+            labels = np.asarray(frame.label_hw).reshape(-1)[idx]
+            is_obj = np.isin(labels, list(object_labels))
+        elif object_region is not None:
+            is_obj = crop_box(p_W, *object_region)
+        else:
+            raise ValueError("give object_labels or object_region to segment the object")
+        obj_pts.append(p_W[is_obj])
+        obj_cam.append(np.full(int(is_obj.sum()), cam_index))
+        bg_pts.append(p_W[inside & ~is_obj])
+    obj_m3, cam_m = voxel_downsample(np.concatenate(obj_pts), config.object_voxel, np.concatenate(obj_cam))
+    bg_m3, _ = voxel_downsample(np.concatenate(bg_pts), config.background_voxel)
+    cam_positions = np.array([f.position_W for f in frames])
+    normals = estimate_normals(obj_m3, cam_positions[cam_m] if len(obj_m3) else obj_m3, config.normal_radius, config.normal_max_nn)
+    return SegmentedCloud(obj_m3, normals, bg_m3)
+
+
+def _choose(count: int, k: int, rng: np.random.Generator) -> np.ndarray:
+    if count <= k:
+        return np.arange(count)
+    return np.sort(rng.choice(count, size=k, replace=False))
+
+
+def fixed_size_observation(cloud: SegmentedCloud, config: PerceptionConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Object points first, then background, each sampled or zero-padded to its configured size."""
+    n_obj, n_bg = config.num_object_points, config.num_background_points
+    n = n_obj + n_bg
+    points = np.zeros((n, 3), np.float32)
+    normals = np.zeros((n, 3), np.float32)
+    object_mask = np.zeros(n, np.float32)
+    valid = np.zeros(n, np.float32)
+    oi = _choose(len(cloud.object_points_m3), n_obj, rng)
+    bi = _choose(len(cloud.background_points_m3), n_bg, rng)
+    points[: len(oi)] = cloud.object_points_m3[oi]
+    normals[: len(oi)] = cloud.object_normals_m3[oi]
+    object_mask[: len(oi)] = 1.0
+    valid[: len(oi)] = 1.0
+    points[n_obj : n_obj + len(bi)] = cloud.background_points_m3[bi]
+    valid[n_obj : n_obj + len(bi)] = 1.0
+    return {"points": points, "normals": normals, "object_mask": object_mask, "valid": valid}

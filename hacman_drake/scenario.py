@@ -1,0 +1,111 @@
+"""The scenario: a typed description of the bin task that one function turns into a station.
+
+Everything the station builder needs is here, as dataclasses that round-trip through YAML with
+Drake's typed loader (`yaml_load_typed`), so an experiment is a YAML file, not code.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from hacman_drake import SDF_DIR
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    # 5 ms lagged discrete contact: stable for the low-gain gripper and a 6 cm hydroelastic cube,
+    # and 2.5x fewer steps than the original's 2 ms.
+    return MultibodyPlantConfig(
+        time_step=0.005,
+        contact_model="hydroelastic_with_fallback",
+        discrete_contact_approximation="lagged",
+    )
+
+
+@dc.dataclass
+class CameraSpec:
+    """A depth camera looking from `eye` at `target` (world frame), z up in the image."""
+
+    name: str = "camera0"
+    eye: list[float] = dc.field(default_factory=lambda: [0.55, 0.0, 0.45])
+    target: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.03])
+    width: int = 320
+    height: int = 240
+    fov_y_deg: float = 45.0
+    z_near: float = 0.1
+    z_far: float = 2.0
+
+
+def _default_cameras() -> list[CameraSpec]:
+    # Three cameras around the bin, 120 degrees apart, looking down at its centre.
+    cams = []
+    for i, yaw in enumerate((0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0)):
+        r = 0.55
+        cams.append(CameraSpec(name=f"camera{i}", eye=[float(r * np.cos(yaw)), float(r * np.sin(yaw)), 0.45]))
+    return cams
+
+
+@dc.dataclass
+class GripperGains:
+    """Impedance gains of the inverse-dynamics controller, per joint, in acceleration units (1/s^2, 1/s).
+
+    Effective stiffness is mass * kp: with the 0.73 kg hand and kp = 400 that is ~290 N/m, low enough
+    that pushes are compliant, as the paper's low-gain operational-space controller.
+    """
+
+    kp_translation: float = 400.0
+    kd_translation: float = 40.0
+    kp_rotation: float = 400.0
+    kd_rotation: float = 40.0
+
+    def vectors(self) -> tuple[np.ndarray, np.ndarray]:
+        kp = np.array([self.kp_translation] * 3 + [self.kp_rotation] * 3)
+        kd = np.array([self.kd_translation] * 3 + [self.kd_rotation] * 3)
+        return kp, kd
+
+
+@dc.dataclass
+class BinBounds:
+    """Axis-aligned interior of the bin (world frame); the workspace crop and the out-of-bin test use it."""
+
+    lower: list[float] = dc.field(default_factory=lambda: [-0.20, -0.20, 0.0])
+    upper: list[float] = dc.field(default_factory=lambda: [0.20, 0.20, 0.30])
+
+    def contains(self, p_W: np.ndarray, margin: float = 0.0) -> bool:
+        lo = np.asarray(self.lower) - margin
+        hi = np.asarray(self.upper) + margin
+        return bool(np.all(p_W >= lo) and np.all(p_W <= hi))
+
+
+@dc.dataclass
+class Scenario:
+    """The whole bin task: plant, models, gripper controller, cameras, bin bounds."""
+
+    plant_config: MultibodyPlantConfig = dc.field(default_factory=_default_plant_config)
+    table_sdf: str = str(SDF_DIR / "table.sdf")
+    bin_sdf: str = str(SDF_DIR / "bin.sdf")
+    gripper_sdf: str = str(SDF_DIR / "gripper.sdf")
+    object_sdf: str = str(SDF_DIR / "objects" / "cube.sdf")
+    gripper_gains: GripperGains = dc.field(default_factory=GripperGains)
+    # Gripper home: fingertip position (x, y, z) and roll, pitch, yaw; above the cameras' view.
+    gripper_home: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.75, 0.0, 0.0, 0.0])
+    cameras: list[CameraSpec] = dc.field(default_factory=_default_cameras)
+    bin_bounds: BinBounds = dc.field(default_factory=BinBounds)
+    gravity: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -9.81])
+
+
+def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
+    """Load a scenario from YAML; keys that are absent keep their defaults."""
+    if filename is None and data is None:
+        return Scenario()
+    if filename is not None:
+        return yaml_load_typed(schema=Scenario, filename=str(filename), defaults=Scenario())
+    return yaml_load_typed(schema=Scenario, data=data, defaults=Scenario())
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    return yaml_dump_typed(scenario)

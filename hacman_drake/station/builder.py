@@ -1,0 +1,153 @@
+"""MakeStation: one function that turns a Scenario into the bin-task diagram.
+
+Modelled on the manipulation course's hardware station: the diagram exports named ports, and the
+sim-only ground truth is exported under `cheat.*` names, so nothing downstream can mistake it for
+a sensor. A hardware build exports the same non-cheat ports.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    DepthRange,
+    DepthRenderCamera,
+    MakeRenderEngineVtk,
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+    Role,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import Body, ModelInstanceIndex
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
+
+from hacman_drake.control.impedance import GripperImpedanceController
+from hacman_drake.scenario import CameraSpec, Scenario
+from hacman_drake.station.cameras import camera_pose_look_at
+
+RENDERER = "vtk"
+
+
+class StationError(RuntimeError):
+    """The scenario cannot be built into a station (missing file, malformed model)."""
+
+
+@dc.dataclass
+class Station:
+    """The built diagram plus handles a simulation user needs (plant, bodies); hardware builds have no plant."""
+
+    diagram: Diagram
+    scenario: Scenario
+    plant: MultibodyPlant | None = None
+    scene_graph: SceneGraph | None = None
+    object_body: Body | None = None
+    gripper: ModelInstanceIndex | None = None
+    meshcat_visualizer: MeshcatVisualizer | None = None
+
+
+def _add_model(parser: Parser, path: str, what: str) -> ModelInstanceIndex:
+    try:
+        instances = parser.AddModels(path)
+    except Exception as err:  # Drake raises RuntimeError with the parse log
+        raise StationError(f"cannot load the {what} from {path}: {err}") from err
+    if len(instances) != 1:
+        raise StationError(f"the {what} file {path} must hold exactly one model, found {len(instances)}")
+    return instances[0]
+
+
+def _single_body(plant: MultibodyPlant, instance: ModelInstanceIndex, path: str) -> Body:
+    bodies = plant.GetBodyIndices(instance)
+    if len(bodies) != 1:
+        raise StationError(f"object model {path} must have exactly one link, found {len(bodies)}")
+    return plant.get_body(bodies[0])
+
+
+def add_camera(builder: DiagramBuilder, scene_graph: SceneGraph, spec: CameraSpec) -> RgbdSensor:
+    core = RenderCameraCore(
+        RENDERER,
+        CameraInfo(spec.width, spec.height, _fov_y_rad(spec)),
+        ClippingRange(0.01, spec.z_far + 1.0),
+        RigidTransform(),
+    )
+    sensor = RgbdSensor(
+        parent_id=scene_graph.world_frame_id(),
+        X_PB=camera_pose_look_at(spec.eye, spec.target),
+        color_camera=ColorRenderCamera(core, False),
+        depth_camera=DepthRenderCamera(core, DepthRange(spec.z_near, spec.z_far)),
+    )
+    builder.AddNamedSystem(f"{spec.name}_sensor", sensor)
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    return sensor
+
+
+def _fov_y_rad(spec: CameraSpec) -> float:
+    import numpy as np
+
+    return float(np.deg2rad(spec.fov_y_deg))
+
+
+def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bool = False) -> Station:
+    """Build the bin-task station. Ports (both builds):
+
+    inputs:  gripper.desired_state (12: x y z roll pitch yaw and their rates)
+    outputs: gripper.state (12), {camera}.depth_image (32F, m), {camera}.label_image,
+             {camera}.rgb_image, {camera}.X_WC
+    sim-only outputs: cheat.body_poses, cheat.query_object, cheat.contact_results
+    """
+    if hardware:
+        from hacman_drake.station.hardware import MakeHardwareStationInterface
+
+        return MakeHardwareStationInterface(scenario)
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    table = _add_model(parser, scenario.table_sdf, "table")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table_link", table))
+    bin_ = _add_model(parser, scenario.bin_sdf, "bin")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("bin_link", bin_))
+    gripper = _add_model(parser, scenario.gripper_sdf, "gripper")
+    obj = _add_model(parser, scenario.object_sdf, "object")
+    object_body = _single_body(plant, obj, scenario.object_sdf)
+    plant.mutable_gravity_field().set_gravity_vector(scenario.gravity)
+    plant.Finalize()
+
+    controller = builder.AddNamedSystem(
+        "gripper_controller",
+        GripperImpedanceController(scenario.gripper_sdf, scenario.gripper_gains, scenario.gravity),
+    )
+    builder.Connect(plant.get_state_output_port(gripper), controller.GetInputPort("estimated_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(gripper))
+    builder.ExportInput(controller.GetInputPort("desired_state"), "gripper.desired_state")
+    builder.ExportOutput(plant.get_state_output_port(gripper), "gripper.state")
+
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    for spec in scenario.cameras:
+        sensor = add_camera(builder, scene_graph, spec)
+        builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{spec.name}.depth_image")
+        builder.ExportOutput(sensor.label_image_output_port(), f"{spec.name}.label_image")
+        builder.ExportOutput(sensor.color_image_output_port(), f"{spec.name}.rgb_image")
+        builder.ExportOutput(sensor.body_pose_in_world_output_port(), f"{spec.name}.X_WC")
+
+    builder.ExportOutput(plant.get_body_poses_output_port(), "cheat.body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "cheat.query_object")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "cheat.contact_results")
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration)
+        )
+
+    diagram = builder.Build()
+    diagram.set_name("hacman_station")
+    return Station(diagram, scenario, plant, scene_graph, object_body, gripper, visualizer)

@@ -1,0 +1,86 @@
+"""Runs one primitive inside a Simulator, performing the sim-only teleports the executor requests.
+
+The paper sets the gripper directly to the pre-contact pose in simulation and skips the action
+if the gripper would be in collision there; this module is that privilege, kept out of the
+executor so that a hardware driver can answer the same requests with real motions.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context
+
+from hacman_drake.control.primitive import Phase, PrimitiveCommand
+from hacman_drake.station.task import TaskDiagram
+
+
+class SimulationError(RuntimeError):
+    """The physics produced a non-finite state; the step is recorded as failed."""
+
+
+@dc.dataclass
+class PrimitiveOutcome:
+    executed: bool
+    reason: str
+    sim_seconds: float
+
+
+def gripper_collides(task: TaskDiagram, root: Context, margin: float = 0.0) -> bool:
+    """True if any gripper collision geometry is within `margin` of (or penetrates) another geometry."""
+    st = task.station
+    plant = st.plant
+    qo = task.diagram.GetOutputPort("cheat.query_object").Eval(root)
+    gripper_ids = set()
+    for body_index in plant.GetBodyIndices(st.gripper):
+        gripper_ids.update(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    for pair in qo.ComputeSignedDistancePairwiseClosestPoints(max_distance=margin):
+        if (pair.id_A in gripper_ids) != (pair.id_B in gripper_ids) and pair.distance <= margin:
+            return True
+    return False
+
+
+def set_gripper(task: TaskDiagram, root: Context, pose6: np.ndarray) -> None:
+    st = task.station
+    plant_ctx = st.plant.GetMyMutableContextFromRoot(root)
+    st.plant.SetPositions(plant_ctx, st.gripper, pose6)
+    st.plant.SetVelocities(plant_ctx, st.gripper, np.zeros(6))
+
+
+def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCommand, max_iterations: int = 1000) -> PrimitiveOutcome:
+    """Feed `command`, answer the executor's teleport requests, return when it is idle again."""
+    root = simulator.get_mutable_context()
+    ex = task.executor
+    ex_ctx = ex.GetMyMutableContextFromRoot(root)
+    period = ex.config.update_period
+    t_start = root.get_time()
+    task.diagram.GetInputPort("primitive.command").FixValue(root, command)
+    simulator.AdvanceTo(t_start + period * 1.0001)  # the executor latches the command
+    if ex.phase(ex_ctx) != Phase.PRECONTACT_REQUEST:
+        raise RuntimeError(f"executor did not take command {command.command_id} (phase {ex.phase(ex_ctx).name})")
+    pre = ex.precontact_pose(ex_ctx)
+    set_gripper(task, root, pre)
+    if gripper_collides(task, root):
+        set_gripper(task, root, ex.home)
+        ex.acknowledge_precontact(ex_ctx, reached=False)
+        return PrimitiveOutcome(False, "pre-contact pose in collision", root.get_time() - t_start)
+    ex.acknowledge_precontact(ex_ctx, reached=True)
+    for _ in range(max_iterations):
+        phase = ex.phase(ex_ctx)
+        if phase == Phase.IDLE:
+            break
+        if phase == Phase.HOME_REQUEST:
+            set_gripper(task, root, ex.home)
+            ex.acknowledge_home(ex_ctx)
+            continue
+        status = task.diagram.GetOutputPort("executor.status").Eval(root)
+        simulator.AdvanceTo(max(status[4], root.get_time()) + period * 1.0001)
+        if not np.all(np.isfinite(root.get_continuous_state_vector().CopyToVector())) or not np.all(
+            np.isfinite(task.station.plant.GetPositions(task.station.plant.GetMyContextFromRoot(root)))
+        ):
+            raise SimulationError("non-finite plant state during the primitive")
+    else:
+        raise RuntimeError("primitive did not finish: executor stuck")
+    return PrimitiveOutcome(True, "executed", root.get_time() - t_start)
