@@ -34,15 +34,16 @@ class PrimitiveConfig:
     precontact_offset: float = 0.02
     action_scale: float = 0.02
     action_repeat: int = 3
-    approach_duration: float = 0.15
-    push_duration: float = 0.15
+    approach_duration: float = 0.10
+    push_duration: float = 0.12
     retreat_distance: float = 0.03
-    retreat_duration: float = 0.10
-    settle_duration: float = 0.30
+    retreat_duration: float = 0.08
+    settle_duration: float = 0.20
     update_period: float = 0.01
-    # Fingertip orientation (roll, pitch, yaw) during the primitive: fingers down, as the paper's
-    # translation-only motion parameters.
-    tool_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Fingers point down throughout (the paper's motion parameters are translation only). With
+    # `align_yaw`, the hand turns about z so the fingers' narrow (2 cm) side faces the contact
+    # normal; otherwise the 4 cm side could not fit at 2 cm pre-contact offset.
+    align_yaw: bool = True
 
     @property
     def max_duration(self) -> float:
@@ -101,7 +102,12 @@ class PrimitiveExecutor(LeafSystem):
 
     def precontact_pose(self, context: Context) -> np.ndarray:
         plan = context.get_discrete_state(self._plan).value()
-        return np.r_[plan[_CONTACT] + self._config.precontact_offset * plan[_NORMAL], self._config.tool_rpy]
+        return np.r_[plan[_CONTACT] + self._config.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
+
+    def _tool_rpy(self, plan: np.ndarray) -> np.ndarray:
+        n = plan[_NORMAL]
+        yaw = float(np.arctan2(n[1], n[0])) if self._config.align_yaw and np.hypot(n[0], n[1]) > 0.3 else 0.0
+        return np.array([0.0, 0.0, yaw])
 
     def phase(self, context: Context) -> Phase:
         return Phase(int(context.get_discrete_state(self._plan).GetAtIndex(_PHASE)))
@@ -175,7 +181,7 @@ class PrimitiveExecutor(LeafSystem):
             duration = max(plan[_T1] - plan[_T0], 1e-9)
             s = np.clip((t + cfg.update_period - plan[_T0]) / duration, 0.0, 1.0)
             velocity = (plan[_END] - plan[_START]) / duration if s < 1.0 else np.zeros(3)
-            desired[:] = np.r_[plan[_START] + s * (plan[_END] - plan[_START]), cfg.tool_rpy, velocity, np.zeros(3)]
+            desired[:] = np.r_[plan[_START] + s * (plan[_END] - plan[_START]), self._tool_rpy(plan), velocity, np.zeros(3)]
 
     def _advance(self, plan: np.ndarray, phase: Phase, t: float) -> None:
         cfg = self._config

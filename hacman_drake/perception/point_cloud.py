@@ -28,6 +28,9 @@ class PerceptionConfig:
     normal_max_nn: int = 30
     # Pixels with depth beyond this are dropped (table far behind the bin, background walls).
     max_depth: float = 1.8
+    # Background pixels are back-projected on a grid with this stride (object pixels all): at 2 cm
+    # voxels the background has ~10 pixels per voxel edge, so a stride of 2 loses nothing.
+    background_pixel_stride: int = 2
 
 
 @dc.dataclass
@@ -44,12 +47,18 @@ class CameraFrame:
         return self.X_WC[:3, 3]
 
 
-def depth_to_points(frame: CameraFrame, max_depth: float) -> tuple[np.ndarray, np.ndarray]:
-    """Back-project valid depth pixels: returns (points_W_m3, flat pixel indices of those points)."""
+def depth_to_points(frame: CameraFrame, max_depth: float, keep_hw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project valid depth pixels (only where `keep_hw`, if given).
+
+    Returns (points_W_m3, flat pixel indices of those points).
+    """
     depth = np.asarray(frame.depth_hw, dtype=np.float32).reshape(frame.depth_hw.shape[0], -1)
     h, w = depth.shape
     flat = depth.reshape(-1)
-    idx = np.flatnonzero(np.isfinite(flat) & (flat > 0.0) & (flat < max_depth))
+    ok = np.isfinite(flat) & (flat > 0.0) & (flat < max_depth)
+    if keep_hw is not None:
+        ok &= keep_hw.reshape(-1)
+    idx = np.flatnonzero(ok)
     z = flat[idx].astype(np.float64)
     v, u = np.divmod(idx, w)
     K = frame.K
@@ -67,12 +76,12 @@ def voxel_downsample(points_m3: np.ndarray, voxel: float, tags_m: np.ndarray | N
     """
     if len(points_m3) == 0:
         return points_m3.reshape(0, 3), (None if tags_m is None else tags_m[:0])
-    keys = np.floor(points_m3 / voxel).astype(np.int64)
-    _, first, inverse, counts = np.unique(keys, axis=0, return_index=True, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    sums = np.zeros((len(counts), 3))
-    np.add.at(sums, inverse, points_m3)
-    centres = sums / counts[:, None]
+    cells = np.floor(points_m3 / voxel).astype(np.int64)
+    cells -= cells.min(axis=0)
+    dims = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel: 1-D unique is fast
+    _, first, inverse, counts = np.unique(keys, return_index=True, return_inverse=True, return_counts=True)
+    centres = np.stack([np.bincount(inverse, weights=points_m3[:, k]) for k in range(3)], axis=1) / counts[:, None]
     return centres, (None if tags_m is None else tags_m[first])
 
 
@@ -120,13 +129,19 @@ def segment_and_downsample(
     """
     obj_pts, obj_cam, bg_pts = [], [], []
     for cam_index, frame in enumerate(frames):
-        p_W, idx = depth_to_points(frame, config.max_depth)
-        inside = crop_box(p_W, workspace_lower, workspace_upper)
+        keep_hw = None
         if object_labels is not None:
             if frame.label_hw is None:
                 raise ValueError("label segmentation needs label images")
-            labels = np.asarray(frame.label_hw).reshape(-1)[idx]
-            is_obj = np.isin(labels, list(object_labels))
+            label_hw = np.asarray(frame.label_hw).reshape(frame.depth_hw.shape[:2])
+            object_hw = np.isin(label_hw, list(object_labels))
+            s = config.background_pixel_stride
+            keep_hw = object_hw.copy()
+            keep_hw[::s, ::s] = True
+        p_W, idx = depth_to_points(frame, config.max_depth, keep_hw)
+        inside = crop_box(p_W, workspace_lower, workspace_upper)
+        if object_labels is not None:
+            is_obj = object_hw.reshape(-1)[idx]
         elif object_region is not None:
             is_obj = crop_box(p_W, *object_region)
         else:

@@ -1,0 +1,289 @@
+"""`hacman_drake/PoseAlignment-v0`: move an object to a goal pose, one contact-then-push per step.
+
+The env drives the task diagram (station + observer + executor) and adds only what the task
+defines: goals, goal flow, reward, success and termination. It never re-implements physics or
+perception. Diagrams are built once per object per process and reset restores a saved context.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.systems.analysis import Simulator
+
+from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
+from hacman_drake.envs.spaces import action_space, observation_space, validate_action
+from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
+from hacman_drake.perception.point_cloud import PerceptionConfig
+from hacman_drake.scenario import Scenario, load_scenario
+from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError, run_primitive, set_gripper
+from hacman_drake.station.task import MakeTaskDiagram, TaskDiagram
+
+TASKS = ("planar", "6d-fixed-init", "6d")
+
+
+@dc.dataclass
+class PoseAlignmentConfig:
+    """Task variant and its knobs; defaults follow the paper (10 steps, 3 cm success)."""
+
+    task: str = "planar"  # planar | 6d-fixed-init | 6d
+    object_set: str = "single-cube"
+    max_steps: int = 10
+    success_threshold: float = 0.03
+    # Goals (and random initial poses) keep the object's centre this far inside the bin walls.
+    placement_margin: float = 0.07
+    # Planar goals: a random translation of at most this much per axis from the bin centre.
+    planar_goal_range: float = 0.12
+    # How long the object settles after it is placed at a stable pose, simulated seconds.
+    reset_settle: float = 0.25
+    # The object counts as out of the bin when its origin leaves the bin interior by this much.
+    out_of_bin_margin: float = 0.02
+    scenario_file: str | None = None
+    perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)
+    primitive: PrimitiveConfig = dc.field(default_factory=PrimitiveConfig)
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ValueError(f"unknown task {self.task!r}; choose one of {TASKS}")
+
+
+@dc.dataclass
+class _ObjectSlot:
+    """One object's diagram, simulator and the context it resets to."""
+
+    name: str
+    category: str
+    stable_poses: np.ndarray  # (K, 7) qw qx qy qz x y z resting on z = 0
+    task: TaskDiagram
+    simulator: Simulator
+    initial_context: Any
+
+
+def pose7_to_matrix(pose7: np.ndarray) -> np.ndarray:
+    q = np.asarray(pose7[:4], float)
+    R = RotationMatrix(Quaternion(q / np.linalg.norm(q)))
+    return RigidTransform(R, np.asarray(pose7[4:7], float)).GetAsMatrix4()
+
+
+class PoseAlignmentEnv(gym.Env):
+    """Observation: points, normals, flow (N,3); object_mask, valid (N,). Action: point index + motion."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(self, config: PoseAlignmentConfig | None = None, render_mode: str | None = None, **overrides: Any):
+        self.config = dc.replace(config or PoseAlignmentConfig(), **overrides)
+        self.render_mode = render_mode
+        self.scenario: Scenario = load_scenario(self.config.scenario_file)
+        self._objects = _load_objects(self.config.object_set)
+        n = self.config.perception.num_object_points + self.config.perception.num_background_points
+        self.observation_space = observation_space(n)
+        self.action_space = action_space(n)
+        self._slots: dict[str, _ObjectSlot] = {}
+        self._slot: _ObjectSlot | None = None
+        self._obs: dict[str, np.ndarray] | None = None
+        self._X_WG = np.eye(4)
+        self._steps = 0
+        self._command_id = 0
+        self._pending_seed: int | None = None  # seed for the first reset when none is given
+        self.timing = {"physics": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
+
+    # -- gymnasium API ----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is None and self._pending_seed is not None:
+            seed, self._pending_seed = self._pending_seed, None
+        super().reset(seed=seed)
+        rng = self.np_random
+        spec = self._objects[int(rng.integers(len(self._objects)))] if len(self._objects) > 1 else self._objects[0]
+        slot = self._slot_for(spec)
+        self._slot = slot
+        root = slot.simulator.get_mutable_context()
+        root.SetTimeStateAndParametersFrom(slot.initial_context)
+        slot.task.observer.set_sampling_seed(slot.task.observer.GetMyMutableContextFromRoot(root), int(rng.integers(2**31)))
+        X_WO0, self._X_WG = self._sample_initial_and_goal(slot, rng)
+        st = slot.task.station
+        plant_ctx = st.plant.GetMyMutableContextFromRoot(root)
+        st.plant.SetFreeBodyPose(plant_ctx, st.object_body, RigidTransform(X_WO0))
+        st.plant.SetFreeBodySpatialVelocity(plant_ctx, st.object_body, _zero_twist())
+        set_gripper(slot.task, root, np.asarray(self.scenario.gripper_home))
+        slot.task.diagram.GetInputPort("primitive.command").FixValue(root, None)
+        slot.simulator.Initialize()
+        slot.simulator.AdvanceTo(self.config.reset_settle)
+        self._steps = 0
+        obs = self._observe()
+        info = self._info(obs, executed=True, reason="reset")
+        return obs, info
+
+    def step(self, action: dict):
+        if self._obs is None or self._slot is None:
+            raise RuntimeError("call reset() before step()")
+        idx, motion = validate_action(action, self._obs)
+        slot = self._slot
+        self._command_id += 1
+        cmd = PrimitiveCommand(
+            self._command_id,
+            self._obs["points"][idx].astype(float),
+            self._obs["normals"][idx].astype(float),
+            motion,
+        )
+        t0 = time.perf_counter()
+        failure = ""
+        try:
+            outcome = run_primitive(slot.task, slot.simulator, cmd)
+        except SimulationError as err:
+            outcome = PrimitiveOutcome(False, f"simulation error: {err}", 0.0)
+            failure = "simulation_error"
+        self.timing["physics"] += time.perf_counter() - t0
+        self.timing["sim_seconds"] += outcome.sim_seconds
+        self.timing["steps"] += 1
+        self._steps += 1
+        obs = self._observe() if not failure else self._obs
+        info = self._info(obs, outcome.executed, outcome.reason)
+        if not failure:
+            if not self._object_in_bin():
+                failure = "object_left_bin"
+            elif info["object_points"] == 0:
+                failure = "object_not_observed"
+        info["failure"] = failure
+        reward = -info["goal_distance"] if np.isfinite(info["goal_distance"]) else -1.0
+        terminated = bool(info["success"] or failure)
+        truncated = bool(not terminated and self._steps >= self.config.max_steps)
+        return obs, float(reward), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self._slot is None:
+            return None
+        root = self._slot.simulator.get_context()
+        cam = self.scenario.cameras[0].name
+        image = self._slot.task.station.diagram.GetOutputPort(f"{cam}.rgb_image").Eval(
+            self._slot.task.station.diagram.GetMyContextFromRoot(root)
+        )
+        return np.asarray(image.data)[..., :3].copy()
+
+    # -- task pieces ------------------------------------------------------------------------------
+    @property
+    def goal_pose(self) -> np.ndarray:
+        return self._X_WG.copy()
+
+    def object_pose(self) -> np.ndarray:
+        st = self._slot.task.station
+        ctx = st.plant.GetMyContextFromRoot(self._slot.simulator.get_context())
+        return st.plant.EvalBodyPoseInWorld(ctx, st.object_body).GetAsMatrix4()
+
+    @property
+    def task_diagram(self) -> TaskDiagram | None:
+        return None if self._slot is None else self._slot.task
+
+    @property
+    def simulator(self) -> Simulator | None:
+        return None if self._slot is None else self._slot.simulator
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        t0 = time.perf_counter()
+        slot = self._slot
+        root = slot.simulator.get_context()
+        raw = slot.task.diagram.GetOutputPort("observation").Eval(root)
+        obs = {k: v.copy() for k, v in raw.items()}
+        obs["flow"] = ground_truth_flow(obs["points"], self.object_pose(), self._X_WG, obs["object_mask"])
+        self.timing["perception"] += time.perf_counter() - t0
+        self._obs = obs
+        return {k: obs[k] for k in ("points", "normals", "flow", "object_mask", "valid")}
+
+    def _info(self, obs: dict, executed: bool, reason: str) -> dict[str, Any]:
+        d = mean_flow_distance(obs["flow"], obs["object_mask"])
+        return {
+            "success": bool(np.isfinite(d) and d < self.config.success_threshold),
+            "goal_distance": d,
+            "action_executed": bool(executed),
+            "execution_note": reason,
+            "object_name": self._slot.name,
+            "object_category": self._slot.category,
+            "object_points": int((obs["object_mask"] > 0.5).sum()),
+            "steps": self._steps,
+            "failure": "",
+        }
+
+    def _object_in_bin(self) -> bool:
+        p = self.object_pose()[:3, 3]
+        return self.scenario.bin_bounds.contains(p, margin=self.config.out_of_bin_margin) and p[2] > -0.01
+
+    def _place(self, pose7: np.ndarray, xy: np.ndarray, yaw: float) -> np.ndarray:
+        """A stable pose (resting on z = 0) moved to `xy` and turned by `yaw` about world z."""
+        X = pose7_to_matrix(pose7)
+        Rz = RotationMatrix(RollPitchYaw(0.0, 0.0, yaw)).matrix()
+        out = np.eye(4)
+        out[:3, :3] = Rz @ X[:3, :3]
+        out[:3, 3] = np.r_[xy, X[2, 3]]
+        return out
+
+    def _random_xy(self, rng: np.random.Generator) -> np.ndarray:
+        lo = np.asarray(self.scenario.bin_bounds.lower[:2]) + self.config.placement_margin
+        hi = np.asarray(self.scenario.bin_bounds.upper[:2]) - self.config.placement_margin
+        return rng.uniform(lo, hi)
+
+    def _sample_initial_and_goal(self, slot: _ObjectSlot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        poses = slot.stable_poses
+        centre = np.zeros(2)
+        if self.config.task == "planar":
+            X0 = self._place(poses[0], centre, 0.0)
+            r = self.config.planar_goal_range
+            XG = self._place(poses[0], rng.uniform(-r, r, 2), 0.0)
+            return X0, XG
+        goal = self._place(poses[int(rng.integers(len(poses)))], self._random_xy(rng), rng.uniform(-np.pi, np.pi))
+        if self.config.task == "6d-fixed-init":
+            return self._place(poses[0], centre, 0.0), goal
+        start = self._place(poses[int(rng.integers(len(poses)))], self._random_xy(rng), rng.uniform(-np.pi, np.pi))
+        return start, goal
+
+    def _slot_for(self, spec) -> _ObjectSlot:
+        if spec.name not in self._slots:
+            scenario = dc.replace(self.scenario, object_sdf=str(spec.sdf_path))
+            task = MakeTaskDiagram(scenario, self.config.perception, self.config.primitive)
+            simulator = Simulator(task.diagram)
+            simulator.set_target_realtime_rate(0.0)
+            root = simulator.get_mutable_context()
+            task.diagram.GetInputPort("primitive.command").FixValue(root, None)
+            self._slots[spec.name] = _ObjectSlot(
+                spec.name, spec.category, np.asarray(spec.stable_poses, float), task, simulator, root.Clone()
+            )
+        return self._slots[spec.name]
+
+
+def _zero_twist():
+    from pydrake.multibody.math import SpatialVelocity
+
+    return SpatialVelocity(np.zeros(3), np.zeros(3))
+
+
+def _load_objects(object_set: str):
+    from hacman_drake.objects.dataset import load_object_set
+
+    objects = load_object_set(object_set)
+    if not objects:
+        raise ValueError(f"object set {object_set!r} is empty")
+    return objects
+
+
+VARIANT_CONFIGS = {
+    "single-planar": dict(task="planar", object_set="single-cube"),
+    "single-6d-fixed-init": dict(task="6d-fixed-init", object_set="single-cube"),
+    "single-6d": dict(task="6d", object_set="single-cube"),
+    "all-6d": dict(task="6d", object_set="all"),
+}
+
+
+def make_variant(variant: str, seed: int | None = None, **overrides: Any) -> PoseAlignmentEnv:
+    """Factory behind `hacman_drake.envs.make_env`; `seed` seeds the first reset's generator."""
+    if variant not in VARIANT_CONFIGS:
+        raise KeyError(f"unknown variant {variant!r}; known: {sorted(VARIANT_CONFIGS)}")
+    render_mode = overrides.pop("render_mode", None)
+    config = PoseAlignmentConfig(**{**VARIANT_CONFIGS[variant], **overrides})
+    env = PoseAlignmentEnv(config, render_mode=render_mode)
+    env._pending_seed = seed
+    return env
