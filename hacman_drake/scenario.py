@@ -4,7 +4,7 @@ Everything the station builder needs is here, as dataclasses that round-trip thr
 Drake's typed loader (`yaml_load_typed`), so an experiment is a YAML file, not code.
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations`: Drake's typed YAML loader reads real field types.
 
 import dataclasses as dc
 from pathlib import Path
@@ -98,7 +98,7 @@ class Scenario:
     gravity: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -9.81])
 
 
-def load_scenario(filename: str | Path | None = None, data: str | None = None) -> Scenario:
+def load_scenario(filename: "str | Path | None" = None, data: "str | None" = None) -> "Scenario":
     """Load a scenario from YAML; keys that are absent keep their defaults."""
     if filename is None and data is None:
         return Scenario()

@@ -84,7 +84,8 @@ class PoseAlignmentEnv(gym.Env):
         self._objects = _load_objects(self.config.object_set)
         n = self.config.perception.num_object_points + self.config.perception.num_background_points
         self.observation_space = observation_space(n)
-        self.action_space = action_space(n)
+        # Object points fill the first num_object_points slots (perception's layout).
+        self.action_space = action_space(n, self.config.perception.num_object_points)
         self._slots: dict[str, _ObjectSlot] = {}
         self._slot: _ObjectSlot | None = None
         self._obs: dict[str, np.ndarray] | None = None

@@ -26,11 +26,15 @@ def observation_space(num_points: int) -> gym.spaces.Dict:
     )
 
 
-def action_space(num_points: int) -> gym.spaces.Dict:
-    """Contact point (index into the observed points) + motion parameters in [-1, 1]^3."""
+def action_space(num_points: int, num_candidates: int | None = None) -> gym.spaces.Dict:
+    """Contact point (index into the observed points) + motion parameters in [-1, 1]^3.
+
+    Envs that put the object points first may pass `num_candidates` (their object slots) so the
+    space covers only indices that can be object points; padding there is still rejected.
+    """
     return gym.spaces.Dict(
         {
-            "point": gym.spaces.Discrete(num_points),
+            "point": gym.spaces.Discrete(num_candidates or num_points),
             "motion": gym.spaces.Box(-1.0, 1.0, (3,), np.float32),
         }
     )

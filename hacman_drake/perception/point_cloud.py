@@ -89,6 +89,8 @@ def estimate_normals(points_m3: np.ndarray, view_points_m3: np.ndarray, radius: 
     """Open3D PCA normals, each flipped to face the camera that saw the point.
 
     A surface seen by a camera faces it, so this orients normals outward without assuming convexity.
+    Points seen at grazing angles (silhouette edges) can flip the wrong way; a neighbour vote,
+    in which each normal agrees with most of its k nearest neighbours, repairs those.
     """
     if len(points_m3) == 0:
         return points_m3.copy()
@@ -97,7 +99,19 @@ def estimate_normals(points_m3: np.ndarray, view_points_m3: np.ndarray, radius: 
     normals = np.asarray(pcd.normals).copy()
     flip = np.einsum("ij,ij->i", normals, view_points_m3 - points_m3) < 0.0
     normals[flip] *= -1.0
-    return normals
+    return _neighbour_vote(points_m3, normals)
+
+
+def _neighbour_vote(points_m3: np.ndarray, normals_m3: np.ndarray, k: int = 10, rounds: int = 2) -> np.ndarray:
+    from scipy.spatial import cKDTree
+
+    k = min(k + 1, len(points_m3))
+    _, nbr = cKDTree(points_m3).query(points_m3, k=k)
+    nbr = nbr[:, 1:]
+    for _ in range(rounds):
+        votes = np.einsum("ij,ikj->i", normals_m3, normals_m3[nbr])
+        normals_m3[votes < 0.0] *= -1.0
+    return normals_m3
 
 
 def crop_box(points_m3: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

@@ -1,0 +1,70 @@
+import numpy as np
+
+from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
+from hacman_drake.perception.point_cloud import PerceptionConfig, fixed_size_observation, voxel_downsample, SegmentedCloud
+
+VOXEL = 0.005
+
+
+def test_voxel_downsample_keeps_one_point_per_cell():
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(0.0, 0.05, size=(20000, 3))
+    out, _ = voxel_downsample(pts, VOXEL)
+    cells = np.floor(out / VOXEL).astype(int)
+    assert len(np.unique(cells, axis=0)) == len(out)  # centroids stay in their cell
+    assert len(out) == 1000  # 10 x 10 x 10 cells, all hit by 20k points
+    d = np.linalg.norm(out[:, None] - out[None], axis=-1) + np.eye(len(out))
+    nearest = d.min(axis=1)
+    assert abs(np.median(nearest) - VOXEL) < 0.3 * VOXEL
+
+
+def test_cube_cloud_extents_normals_and_mask(task_sim):
+    task_sim.reset(xyz=(0.02, -0.01, 0.03))
+    cloud = task_sim.task.diagram.GetSubsystemByName("observer").GetOutputPort("segmented_cloud").Eval(
+        task_sim.task.observer.GetMyContextFromRoot(task_sim.root)
+    )
+    P = cloud.object_points_m3
+    lo, hi = np.array([-0.01, -0.04, 0.0]), np.array([0.05, 0.02, 0.06])
+    assert len(P) > 200
+    # Visible faces span the cube: extents within one voxel of the true box.
+    np.testing.assert_allclose(P.min(axis=0)[:2], lo[:2], atol=VOXEL)
+    np.testing.assert_allclose(P.max(axis=0), hi, atol=VOXEL)
+    assert P.min(axis=0)[2] < 0.01
+    # Normals point outward from the cube centre (edges blur a few).
+    centre = np.array([0.02, -0.01, 0.03])
+    outward = np.einsum("ij,ij->i", cloud.object_normals_m3, P - centre) > 0
+    assert outward.mean() > 0.97
+    np.testing.assert_allclose(np.linalg.norm(cloud.object_normals_m3, axis=1), 1.0, atol=1e-6)
+    # Object voxel spacing at 5 mm: one point per 5 mm cell.
+    cells = np.floor(P / VOXEL).astype(int)
+    assert len(np.unique(cells, axis=0)) == len(P)
+    # Background excludes the cube: no background point inside the box.
+    B = cloud.background_points_m3
+    inside = np.all((B > lo + 1e-3) & (B < hi - 1e-3), axis=1)
+    assert not inside.any() and len(B) > 100
+
+
+def test_fixed_size_observation_pads_and_masks():
+    cfg = PerceptionConfig(num_object_points=8, num_background_points=4)
+    cloud = SegmentedCloud(np.ones((5, 3)), np.tile([0, 0, 1.0], (5, 1)), np.zeros((10, 3)))
+    obs = fixed_size_observation(cloud, cfg, np.random.default_rng(0))
+    assert obs["points"].shape == (12, 3)
+    np.testing.assert_array_equal(obs["object_mask"], [1] * 5 + [0] * 3 + [0] * 4)
+    np.testing.assert_array_equal(obs["valid"], [1] * 5 + [0] * 3 + [1] * 4)
+
+
+def test_goal_flow_translation_and_rotation_by_hand():
+    pts = np.array([[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [5.0, 5.0, 5.0]], np.float32)
+    mask = np.array([1.0, 1.0, 0.0], np.float32)
+    X_WO = np.eye(4)
+    X_WG = np.eye(4)
+    X_WG[:3, 3] = [0.03, 0.04, 0.0]
+    flow = ground_truth_flow(pts, X_WO, X_WG, mask)
+    np.testing.assert_allclose(flow, [[0.03, 0.04, 0], [0.03, 0.04, 0], [0, 0, 0]], atol=1e-7)
+    assert abs(mean_flow_distance(flow, mask) - 0.05) < 1e-7
+    # 90 degrees about z: (0.1,0,0) -> (0,0.1,0), flow norm 0.1*sqrt(2) at both points.
+    X_WG = np.eye(4)
+    X_WG[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+    flow = ground_truth_flow(pts, X_WO, X_WG, mask)
+    np.testing.assert_allclose(flow[0], [-0.1, 0.1, 0.0], atol=1e-7)
+    np.testing.assert_allclose(mean_flow_distance(flow, mask), 0.1 * np.sqrt(2), atol=1e-7)
