@@ -19,7 +19,7 @@ from hacman_drake.objects.mesh_pipeline import from_manifold, to_manifold
 @dataclass(frozen=True)
 class DecomposeConfig:
     threshold: float = 0.04  # CoACD concavity threshold (fraction of the object size)
-    max_pieces: int = 10
+    max_pieces: int = 12
     preprocess_resolution: int = 40
     resolution: int = 1500
     mcts_iterations: int = 100

@@ -17,6 +17,7 @@ import trimesh
 from hacman_drake.objects.mesh_pipeline import from_manifold
 
 SEG = 28  # circular segments: enough to look round, few enough to stay light
+HOLLOW_SEG = 16  # thin walls decompose into about one convex piece per facet group: keep them few
 
 
 def _box(x: float, y: float, z: float, at=(0.0, 0.0, 0.0)) -> mf.Manifold:
@@ -66,12 +67,12 @@ def bottle(rng: np.random.Generator) -> mf.Manifold:
 
 def mug(rng: np.random.Generator) -> mf.Manifold:
     r, h = 0.5, rng.uniform(0.8, 1.3)
-    wall, floor = rng.uniform(0.08, 0.14), 0.1
-    cup = _cyl(h, r) - _cyl(h, r - wall, at=(0, 0, floor))
+    wall, floor = rng.uniform(0.11, 0.16), 0.12
+    cup = _cyl(h, r, seg=HOLLOW_SEG) - _cyl(h, r - wall, at=(0, 0, floor), seg=HOLLOW_SEG)
     hr = rng.uniform(0.22, 0.33) * h  # handle loop radius
     t = rng.uniform(0.07, 0.11)  # handle bar half thickness
     loop = (_box(2 * hr + 2 * t, 2 * t, 2 * hr + 2 * t) - _box(2 * hr - 2 * t, 4 * t, 2 * hr - 2 * t))
-    handle = loop.translate([r - wall / 2 + hr, 0, 0]) - _cyl(h, r - wall / 2)
+    handle = loop.translate([r - wall / 2 + hr, 0, 0]) - _cyl(h, r - wall / 2, seg=HOLLOW_SEG)
     return cup + handle
 
 
@@ -79,9 +80,9 @@ def bowl(rng: np.random.Generator) -> mf.Manifold:
     rt = 0.5
     rb = rng.uniform(0.5, 0.72) * rt
     h = rng.uniform(0.68, 0.95) * 2 * rt
-    w = rng.uniform(0.06, 0.11)
+    w = rng.uniform(0.1, 0.14)
     prof = [(0, 0), (rb, 0), (rt, h), (rt - w, h), (rb - w, w), (0, w)]
-    return _revolve(prof)
+    return _revolve(prof, HOLLOW_SEG)
 
 
 def frustum(rng: np.random.Generator) -> mf.Manifold:
@@ -132,7 +133,7 @@ def pipe(rng: np.random.Generator) -> mf.Manifold:
     R = 0.5
     ri = rng.uniform(0.5, 0.72) * R
     h = rng.uniform(0.68, 1.6) * 2 * R
-    return _cyl(h, R) - _cyl(2 * h, ri)
+    return _cyl(h, R, seg=HOLLOW_SEG) - _cyl(2 * h, ri, seg=HOLLOW_SEG)
 
 
 def prism(rng: np.random.Generator) -> mf.Manifold:
@@ -146,7 +147,7 @@ def prism(rng: np.random.Generator) -> mf.Manifold:
 def t_shape(rng: np.random.Generator) -> mf.Manifold:
     """A T or a cross made of two square-section bars."""
     L, s = 1.0, rng.uniform(0.25, 0.4)
-    d = rng.uniform(0.6, 1.0) * 1.2 * s
+    d = rng.uniform(0.4, 0.65)
     stem = rng.uniform(0.6, 1.0)
     bar = _box(L, d, s, at=(0, 0, 0))
     if rng.uniform() < 0.5:  # T

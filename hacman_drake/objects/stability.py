@@ -1,0 +1,161 @@
+"""Drop tests in a small Drake plant: the A.1 stability filter and the A.2 stable goal poses.
+
+One drop = random orientation and small xy offset above a rigid-hydroelastic table whose top
+is z = 0, released at rest, simulated until the object has been still for `still_for_s` or
+`settle_s` has passed. A drop that is not still by then (or left the table) is unstable; a
+still drop's final pose is a stable resting pose. Both the filter and the goal poses come from
+the same drops, as both papers' procedures are the same experiment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import AddContactMaterial, AddRigidHydroelasticProperties, Box, Convex, Mesh, ProximityProperties
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+
+@dataclass(frozen=True)
+class DropConfig:
+    time_step_s: float = 0.002
+    contact_approximation: str = "lagged"
+    settle_s: float = 2.0  # unstable if not still by then
+    check_every_s: float = 0.05
+    still_for_s: float = 0.25  # still = below both speeds for this long
+    max_speed_m_s: float = 0.005
+    max_ang_speed_rad_s: float = 0.05
+    drop_clearance_m: tuple[float, float] = (0.005, 0.05)  # gap under the lowest possible point
+    xy_jitter_m: float = 0.02
+    table_half_m: float = 0.5
+    table_mu: float = 0.5
+
+
+@dataclass
+class DropResult:
+    poses: np.ndarray  # (N, 7) final [qw qx qy qz x y z] of every drop
+    stable: np.ndarray  # (N,) bool
+    settle_time_s: np.ndarray  # (N,) time at which stillness began (nan if never)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def unstable_fraction(self) -> float:
+        return float(1.0 - self.stable.mean()) if len(self.stable) else 1.0
+
+    def stable_poses(self) -> np.ndarray:
+        """Still drops' poses with xy moved to 0: the object resting on a table top at z = 0."""
+        p = self.poses[self.stable].copy()
+        p[:, 4:6] = 0.0
+        return p
+
+
+def random_quaternion(rng: np.random.Generator) -> np.ndarray:
+    """Uniform on SO(3) (normalised 4D Gaussian), wxyz with qw >= 0."""
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
+class DropRig:
+    """Table + one object, built once and reset per drop (rebuilding diagrams leaks memory)."""
+
+    def __init__(self, sdf_path: Path, cfg: DropConfig = DropConfig()):
+        self.cfg = cfg
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(
+                time_step=cfg.time_step_s,
+                discrete_contact_approximation=cfg.contact_approximation,
+                contact_model="hydroelastic_with_fallback",
+            ),
+            builder,
+        )
+        props = ProximityProperties()
+        AddRigidHydroelasticProperties(0.01, props)
+        AddContactMaterial(dissipation=3.0, friction=CoulombFriction(cfg.table_mu, cfg.table_mu), properties=props)
+        h = cfg.table_half_m
+        X_table = RigidTransform([0.0, 0.0, -0.05])
+        plant.RegisterCollisionGeometry(plant.world_body(), X_table, Box(2 * h, 2 * h, 0.1), "table", props)
+        instances = Parser(plant).AddModels(str(sdf_path))
+        bodies = [plant.get_body(b) for i in instances for b in plant.GetBodyIndices(i)]
+        if len(bodies) != 1:
+            raise ValueError(f"{sdf_path}: expected one body, found {len(bodies)}")
+        self.body = bodies[0]
+        plant.Finalize()
+        self.plant, self.scene_graph = plant, scene_graph
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.default_state = self.context.Clone()
+        self.radius_m, self.extent_m = self._collision_bounds()
+        self.mass_kg = float(self.body.default_mass())
+
+    def _collision_bounds(self) -> tuple[float, np.ndarray]:
+        """Largest distance from the body origin to a collision vertex (the drop clearance) and
+        the axis-aligned extent of the collision geometry in the body frame."""
+        inspector = self.scene_graph.model_inspector()
+        all_pts = []
+        for gid in self.plant.GetCollisionGeometriesForBody(self.body):
+            shape = inspector.GetShape(gid)
+            X = inspector.GetPoseInFrame(gid)
+            if isinstance(shape, Box):
+                s = np.array([shape.width(), shape.depth(), shape.height()]) / 2
+                pts = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s
+            elif isinstance(shape, (Convex, Mesh)):
+                hull = shape.GetConvexHull()
+                pts = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+            else:
+                raise ValueError(f"unsupported collision shape {type(shape).__name__}")
+            all_pts.append((X.rotation().matrix() @ pts.T).T + X.translation())
+        pts = np.concatenate(all_pts)
+        return float(np.linalg.norm(pts, axis=1).max()), pts.max(0) - pts.min(0)
+
+    def drop(self, q_wxyz: np.ndarray, xyz: np.ndarray) -> tuple[np.ndarray, bool, float]:
+        cfg, plant, ctx = self.cfg, self.plant, self.plant_context
+        self.context.SetTimeStateAndParametersFrom(self.default_state)
+        q = np.asarray(q_wxyz, float)
+        plant.SetFreeBodyPose(ctx, self.body, RigidTransform(Quaternion(q / np.linalg.norm(q)), np.asarray(xyz, float)))
+        plant.SetFreeBodySpatialVelocity(ctx, self.body, SpatialVelocity(np.zeros(6)))
+        self.simulator.Initialize()
+        t, still_since = 0.0, None
+        while t < cfg.settle_s - 1e-9:
+            t += cfg.check_every_s
+            self.simulator.AdvanceTo(t)
+            V = self.body.EvalSpatialVelocityInWorld(ctx)
+            slow = (np.linalg.norm(V.translational()) < cfg.max_speed_m_s
+                    and np.linalg.norm(V.rotational()) < cfg.max_ang_speed_rad_s)
+            still_since = (still_since if still_since is not None else t - cfg.check_every_s) if slow else None
+            if still_since is not None and t - still_since >= cfg.still_for_s - 1e-9:
+                break
+        X = self.body.EvalPoseInWorld(ctx)
+        p = X.translation()
+        on_table = abs(p[0]) < cfg.table_half_m and abs(p[1]) < cfg.table_half_m and p[2] > -0.01
+        qw = X.rotation().ToQuaternion().wxyz()
+        qw = qw if qw[0] >= 0 else -qw
+        stable = still_since is not None and t - still_since >= cfg.still_for_s - 1e-9 and on_table
+        return np.concatenate([qw, p]), bool(stable), float(still_since) if stable else float("nan")
+
+    def run(self, n: int, seed: int) -> DropResult:
+        rng = np.random.default_rng(seed)
+        poses, stable, times = [], [], []
+        for _ in range(n):
+            q = random_quaternion(rng)
+            xy = rng.uniform(-self.cfg.xy_jitter_m, self.cfg.xy_jitter_m, 2)
+            z = self.radius_m + rng.uniform(*self.cfg.drop_clearance_m)
+            pose, ok, ts = self.drop(q, np.array([xy[0], xy[1], z]))
+            poses.append(pose)
+            stable.append(ok)
+            times.append(ts)
+        return DropResult(np.array(poses).reshape(-1, 7), np.array(stable, bool), np.array(times))
+
+
+def drop_tests(sdf_path: Path, n: int, seed: int, cfg: DropConfig = DropConfig()) -> DropResult:
+    return DropRig(sdf_path, cfg).run(n, seed)
