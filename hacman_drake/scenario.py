@@ -17,10 +17,12 @@ from hacman_drake import SDF_DIR
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    # 5 ms lagged discrete contact: stable for the low-gain gripper and a 6 cm hydroelastic cube,
-    # and 2.5x fewer steps than the original's 2 ms.
+    # 10 ms lagged discrete contact. The low-gain gripper (omega_n * dt = 0.2) and the 6 cm
+    # hydroelastic cube are stable at it, straight pushes land within ~5 mm of the 5 ms result, and
+    # it is ~3x cheaper than 5 ms (scripts/bench_env.py --time-step 0.005 compares). Set 0.005 or
+    # 0.002 in a scenario YAML where fidelity matters more than throughput.
     return MultibodyPlantConfig(
-        time_step=0.005,
+        time_step=0.01,
         contact_model="hydroelastic_with_fallback",
         discrete_contact_approximation="lagged",
     )

@@ -39,6 +39,9 @@ class PrimitiveConfig:
     retreat_distance: float = 0.03
     retreat_duration: float = 0.08
     settle_duration: float = 0.20
+    # A simulator driver may end the settle early once the object is still (speeds below these).
+    settled_speed: float = 0.01
+    settled_angular_speed: float = 0.1
     update_period: float = 0.01
     # Fingers point down throughout (the paper's motion parameters are translation only). With
     # `align_yaw`, the hand turns about z so the fingers' narrow (2 cm) side faces the contact
@@ -138,6 +141,12 @@ class PrimitiveExecutor(LeafSystem):
         assert int(plan[_PHASE]) == Phase.HOME_REQUEST, "no home move was requested"
         self._hold(context, self._home)
         self._enter(plan, Phase.SETTLE, context.get_time(), self._config.settle_duration)
+
+    def acknowledge_settled(self, context: Context) -> None:
+        """Driver observed the object at rest before the settle time ran out."""
+        plan = context.get_mutable_discrete_state(self._plan).get_mutable_value()
+        assert int(plan[_PHASE]) == Phase.SETTLE, "not settling"
+        self._enter(plan, Phase.IDLE, context.get_time(), 0.0)
 
     # -- internals --------------------------------------------------------------------------------
     def _hold(self, context: Context, pose6: np.ndarray) -> None:

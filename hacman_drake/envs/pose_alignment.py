@@ -77,8 +77,15 @@ class PoseAlignmentEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    def __init__(self, config: PoseAlignmentConfig | None = None, render_mode: str | None = None, **overrides: Any):
+    def __init__(
+        self,
+        config: PoseAlignmentConfig | None = None,
+        render_mode: str | None = None,
+        meshcat: Any = None,
+        **overrides: Any,
+    ):
         self.config = dc.replace(config or PoseAlignmentConfig(), **overrides)
+        self._meshcat = meshcat
         self.render_mode = render_mode
         self.scenario: Scenario = load_scenario(self.config.scenario_file)
         self._objects = _load_objects(self.config.object_set)
@@ -93,7 +100,8 @@ class PoseAlignmentEnv(gym.Env):
         self._steps = 0
         self._command_id = 0
         self._pending_seed: int | None = None  # seed for the first reset when none is given
-        self.timing = {"physics": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
+        # Wall-clock split of where env time goes (read by scripts/bench_env.py).
+        self.timing = {"physics": 0.0, "rendering": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
 
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -189,10 +197,16 @@ class PoseAlignmentEnv(gym.Env):
         t0 = time.perf_counter()
         slot = self._slot
         root = slot.simulator.get_context()
+        station_ctx = slot.task.station.diagram.GetMyContextFromRoot(root)
+        for cam in self.scenario.cameras:  # render first (cached in the context) to time it apart
+            slot.task.station.diagram.GetOutputPort(f"{cam.name}.depth_image").Eval(station_ctx)
+            slot.task.station.diagram.GetOutputPort(f"{cam.name}.label_image").Eval(station_ctx)
+        t1 = time.perf_counter()
+        self.timing["rendering"] += t1 - t0
         raw = slot.task.diagram.GetOutputPort("observation").Eval(root)
         obs = {k: v.copy() for k, v in raw.items()}
         obs["flow"] = ground_truth_flow(obs["points"], self.object_pose(), self._X_WG, obs["object_mask"])
-        self.timing["perception"] += time.perf_counter() - t0
+        self.timing["perception"] += time.perf_counter() - t1
         self._obs = obs
         return {k: obs[k] for k in ("points", "normals", "flow", "object_mask", "valid")}
 
@@ -245,7 +259,7 @@ class PoseAlignmentEnv(gym.Env):
     def _slot_for(self, spec) -> _ObjectSlot:
         if spec.name not in self._slots:
             scenario = dc.replace(self.scenario, object_sdf=str(spec.sdf_path))
-            task = MakeTaskDiagram(scenario, self.config.perception, self.config.primitive)
+            task = MakeTaskDiagram(scenario, self.config.perception, self.config.primitive, meshcat=self._meshcat)
             simulator = Simulator(task.diagram)
             simulator.set_target_realtime_rate(0.0)
             root = simulator.get_mutable_context()
@@ -284,7 +298,8 @@ def make_variant(variant: str, seed: int | None = None, **overrides: Any) -> Pos
     if variant not in VARIANT_CONFIGS:
         raise KeyError(f"unknown variant {variant!r}; known: {sorted(VARIANT_CONFIGS)}")
     render_mode = overrides.pop("render_mode", None)
+    meshcat = overrides.pop("meshcat", None)
     config = PoseAlignmentConfig(**{**VARIANT_CONFIGS[variant], **overrides})
-    env = PoseAlignmentEnv(config, render_mode=render_mode)
+    env = PoseAlignmentEnv(config, render_mode=render_mode, meshcat=meshcat)
     env._pending_seed = seed
     return env

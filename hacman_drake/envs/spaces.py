@@ -14,7 +14,8 @@ OBS_KEYS = ("points", "normals", "flow", "object_mask", "valid")
 def observation_space(num_points: int) -> gym.spaces.Dict:
     """Fixed-size point-set observation; `valid` marks padding, `object_mask` the object points."""
     n = num_points
-    vec = gym.spaces.Box(-np.inf, np.inf, (n, 3), np.float32)
+    # Points and flows are metres in the robot frame; 10 m bounds anything a bin task can produce.
+    vec = gym.spaces.Box(-10.0, 10.0, (n, 3), np.float32)
     return gym.spaces.Dict(
         {
             "points": vec,

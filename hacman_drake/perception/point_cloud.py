@@ -187,7 +187,7 @@ def fixed_size_observation(cloud: SegmentedCloud, config: PerceptionConfig, rng:
     oi = _choose(len(cloud.object_points_m3), n_obj, rng)
     bi = _choose(len(cloud.background_points_m3), n_bg, rng)
     points[: len(oi)] = cloud.object_points_m3[oi]
-    normals[: len(oi)] = cloud.object_normals_m3[oi]
+    normals[: len(oi)] = np.clip(cloud.object_normals_m3[oi], -1.0, 1.0)
     object_mask[: len(oi)] = 1.0
     valid[: len(oi)] = 1.0
     points[n_obj : n_obj + len(bi)] = cloud.background_points_m3[bi]

@@ -49,6 +49,12 @@ def set_gripper(task: TaskDiagram, root: Context, pose6: np.ndarray) -> None:
     st.plant.SetVelocities(plant_ctx, st.gripper, np.zeros(6))
 
 
+def object_is_still(task: TaskDiagram, root: Context) -> bool:
+    st, cfg = task.station, task.executor.config
+    V = st.plant.EvalBodySpatialVelocityInWorld(st.plant.GetMyContextFromRoot(root), st.object_body)
+    return bool(np.linalg.norm(V.translational()) < cfg.settled_speed and np.linalg.norm(V.rotational()) < cfg.settled_angular_speed)
+
+
 def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCommand, max_iterations: int = 1000) -> PrimitiveOutcome:
     """Feed `command`, answer the executor's teleport requests, return when it is idle again."""
     root = simulator.get_mutable_context()
@@ -75,8 +81,14 @@ def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCom
             set_gripper(task, root, ex.home)
             ex.acknowledge_home(ex_ctx)
             continue
+        if phase == Phase.SETTLE and object_is_still(task, root):
+            ex.acknowledge_settled(ex_ctx)
+            continue
         status = task.diagram.GetOutputPort("executor.status").Eval(root)
-        simulator.AdvanceTo(max(status[4], root.get_time()) + period * 1.0001)
+        t_next = max(status[4], root.get_time()) + period * 1.0001
+        if phase == Phase.SETTLE:  # check for rest every few control periods
+            t_next = min(t_next, root.get_time() + 5 * period)
+        simulator.AdvanceTo(t_next)
         if not np.all(np.isfinite(root.get_continuous_state_vector().CopyToVector())) or not np.all(
             np.isfinite(task.station.plant.GetPositions(task.station.plant.GetMyContextFromRoot(root)))
         ):

@@ -1,0 +1,86 @@
+"""`hacman-drake demo`: a few episodes of the bin task with a policy, a Meshcat recording and a picture.
+
+The default policy is the shipped single-cube planar checkpoint when one exists under
+models/checkpoints/, else the scripted push; `--policy scripted` forces the script.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("demo", help="run a few episodes with a policy and write a recording")
+    p.add_argument("--episodes", type=int, default=3)
+    p.add_argument("--variant", default="single-planar")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="demo_out", help="output folder (HTML recording, PNGs)")
+    p.add_argument("--policy", default="auto", help="auto | scripted | PATH to a checkpoint")
+    p.add_argument("--meshcat", action="store_true", help="serve the live Meshcat view instead of only recording")
+    p.set_defaults(func=run_demo)
+
+
+def _load_policy(choice: str):
+    from hacman_drake.policy.scripted import scripted_push_action
+
+    if choice == "scripted":
+        return "scripted", scripted_push_action
+    try:
+        from hacman_drake.policy.checkpoint_policy import find_default_checkpoint, load_greedy_policy
+    except ImportError:
+        return "scripted", scripted_push_action
+    path = find_default_checkpoint() if choice == "auto" else Path(choice)
+    if path is None:
+        return "scripted", scripted_push_action
+    return f"checkpoint {path}", load_greedy_policy(path)
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    from pydrake.geometry import Meshcat
+
+    from hacman_drake.envs import make_env
+    from hacman_drake.viz.cloud_plot import plot_observation
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meshcat = Meshcat()
+    if args.meshcat:
+        print(f"Meshcat live view: {meshcat.web_url()}")
+    env = make_env(args.variant, seed=args.seed, meshcat=meshcat)
+    name, policy = _load_policy(args.policy)
+    print(f"demo: variant {args.variant}, policy {name}, {args.episodes} episodes, output in {out.resolve()}")
+    recording_started = False
+    successes = 0
+    for ep in range(args.episodes):
+        obs, info = env.reset(seed=args.seed + ep)
+        if not recording_started:
+            env.unwrapped.task_diagram.station.meshcat_visualizer.StartRecording(False)
+            recording_started = True
+        plot_observation(obs, out / f"episode{ep}_initial_cloud.png", f"episode {ep}: initial observation, goal flow (blue), goal (green)")
+        t0 = time.perf_counter()
+        steps, done = 0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            steps += 1
+            done = terminated or truncated
+            print(f"  ep {ep} step {steps}: goal distance {info['goal_distance'] * 100:.1f} cm, executed {info['action_executed']}")
+        successes += int(info["success"])
+        print(
+            f"episode {ep}: steps {steps}, final goal distance {info['goal_distance'] * 100:.1f} cm, "
+            f"success {info['success']}{' (' + info['failure'] + ')' if info['failure'] else ''}, "
+            f"{time.perf_counter() - t0:.1f} s wall"
+        )
+    plot_observation(obs, out / "final_cloud.png", "final observation and remaining goal flow")
+    vis = env.unwrapped.task_diagram.station.meshcat_visualizer
+    vis.StopRecording()
+    vis.PublishRecording()
+    html = out / "recording.html"
+    html.write_text(meshcat.StaticHtml())
+    print(f"success {successes}/{args.episodes}; wrote {html} and point-cloud PNGs to {out}")
+    if args.meshcat:
+        input("Meshcat is serving the recording; press Enter to exit.")
+    return 0

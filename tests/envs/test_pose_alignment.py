@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pydrake.math import RigidTransform
+
+from hacman_drake.envs import make_env
+from hacman_drake.envs.spaces import InvalidActionError
+from hacman_drake.perception.goal_flow import mean_flow_distance
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("single-planar", seed=0)
+    yield e
+    e.close()
+
+
+def _object_action(obs, k=0, motion=(1.0, 0.0, 0.0)):
+    idx = np.flatnonzero(obs["object_mask"] > 0.5)[k]
+    return {"point": int(idx), "motion": np.asarray(motion, np.float32)}
+
+
+def test_env_passes_gymnasium_checker(env):
+    check_env(env, skip_render_check=True)
+
+
+def test_gym_make_registered_id():
+    import gymnasium as gym
+
+    e = gym.make("hacman_drake/PoseAlignment-v0", task="planar", max_steps=3)
+    obs, _ = e.reset(seed=1)
+    assert obs["points"].shape == (800, 3)
+    e.close()
+
+
+def test_reward_and_success_follow_the_flow(env):
+    obs, info = env.reset(seed=3)
+    d = mean_flow_distance(obs["flow"], obs["object_mask"])
+    assert info["goal_distance"] == pytest.approx(d)
+    # Hand-computed: planar goal = pure translation, so every object point's flow is that translation.
+    X_WO, X_WG = env.unwrapped.object_pose(), env.unwrapped.goal_pose
+    shift = X_WG[:3, 3] - X_WO[:3, 3]
+    obj = obs["object_mask"] > 0.5
+    np.testing.assert_allclose(obs["flow"][obj], np.tile(shift, (obj.sum(), 1)), atol=2e-3)
+    assert np.all(obs["flow"][~obj] == 0.0)
+    obs, reward, terminated, truncated, info = env.step(_object_action(obs))
+    assert reward == pytest.approx(-mean_flow_distance(obs["flow"], obs["object_mask"]))
+    assert info["success"] == (info["goal_distance"] < 0.03)
+    assert {"success", "goal_distance", "action_executed"} <= set(info)
+
+
+def test_same_seed_same_episode(env):
+    traj = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=11)
+        obs2, r, *_ = env.step(_object_action(obs, 5, (0.3, -0.5, 0.0)))
+        traj.append((obs["points"].copy(), obs2["points"].copy(), r))
+    np.testing.assert_array_equal(traj[0][0], traj[1][0])
+    np.testing.assert_array_equal(traj[0][1], traj[1][1])
+    assert traj[0][2] == traj[1][2]
+
+
+def test_bad_actions_are_clear_errors(env):
+    obs, _ = env.reset(seed=2)
+    background = int(np.flatnonzero((obs["object_mask"] < 0.5) & (obs["valid"] > 0.5))[0])
+    with pytest.raises(InvalidActionError, match="not a valid object point"):
+        env.step({"point": background, "motion": np.zeros(3, np.float32)})
+    with pytest.raises(InvalidActionError, match="outside"):
+        env.step({"point": 10_000, "motion": np.zeros(3, np.float32)})
+    with pytest.raises(InvalidActionError, match="non-finite"):
+        env.step({"point": 0, "motion": np.array([np.nan, 0, 0], np.float32)})
+    with pytest.raises(InvalidActionError, match=r"\[-1, 1\]"):
+        env.step({"point": 0, "motion": np.array([2.0, 0, 0], np.float32)})
+    # The episode goes on after a rejected action.
+    env.step(_object_action(obs))
+
+
+def test_object_leaving_the_bin_ends_the_episode(env):
+    obs, _ = env.reset(seed=4)
+    e = env.unwrapped
+    st = e.task_diagram.station
+    ctx = st.plant.GetMyMutableContextFromRoot(e.simulator.get_mutable_context())
+    st.plant.SetFreeBodyPose(ctx, st.object_body, RigidTransform([0.6, 0.0, 0.03]))  # off the table
+    obs, reward, terminated, truncated, info = env.step(_object_action(obs))
+    assert terminated and not info["success"]
+    assert info["failure"] in ("object_left_bin", "object_not_observed")
+
+
+def test_six_d_variant_samples_goals_in_the_bin():
+    e = make_env("single-6d", seed=0)
+    for seed in range(3):
+        obs, info = e.reset(seed=seed)
+        p = e.unwrapped.goal_pose[:3, 3]
+        assert np.all(np.abs(p[:2]) < 0.2) and info["object_points"] > 50
+    e.close()
