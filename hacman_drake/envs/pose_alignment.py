@@ -8,25 +8,23 @@ perception. Diagrams are built once per object per process and reset restores a 
 from __future__ import annotations
 
 import dataclasses as dc
-import time
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.systems.analysis import Simulator
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
-from hacman_drake.envs.spaces import action_space, observation_space, validate_action
+from hacman_drake.envs.backend import Backend
+from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
 from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
 from hacman_drake.perception.point_cloud import PerceptionConfig
 from hacman_drake.scenario import Scenario, load_scenario
-from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError, run_primitive, set_gripper
-from hacman_drake.station.task import MakeTaskDiagram, TaskDiagram
+from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError
 
 TASKS = ("planar", "6d-fixed-init", "6d")
+ENGINES = ("drake", "mujoco")
 
 
 @dc.dataclass
@@ -46,24 +44,15 @@ class PoseAlignmentConfig:
     # The object counts as out of the bin when its origin leaves the bin interior by this much.
     out_of_bin_margin: float = 0.02
     scenario_file: str | None = None
+    engine: str = "drake"  # drake | mujoco (the cross-check twin)
     perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)
     primitive: PrimitiveConfig = dc.field(default_factory=PrimitiveConfig)
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; choose one of {TASKS}")
-
-
-@dc.dataclass
-class _ObjectSlot:
-    """One object's diagram, simulator and the context it resets to."""
-
-    name: str
-    category: str
-    stable_poses: np.ndarray  # (K, 7) qw qx qy qz x y z resting on z = 0
-    task: TaskDiagram
-    simulator: Simulator
-    initial_context: Any
+        if self.engine not in ENGINES:
+            raise ValueError(f"unknown engine {self.engine!r}; choose one of {ENGINES}")
 
 
 def pose7_to_matrix(pose7: np.ndarray) -> np.ndarray:
@@ -85,7 +74,6 @@ class PoseAlignmentEnv(gym.Env):
         **overrides: Any,
     ):
         self.config = dc.replace(config or PoseAlignmentConfig(), **overrides)
-        self._meshcat = meshcat
         self.render_mode = render_mode
         self.scenario: Scenario = load_scenario(self.config.scenario_file)
         self._objects = _load_objects(self.config.object_set)
@@ -93,15 +81,18 @@ class PoseAlignmentEnv(gym.Env):
         self.observation_space = observation_space(n)
         # Object points fill the first num_object_points slots (perception's layout).
         self.action_space = action_space(n, self.config.perception.num_object_points)
-        self._slots: dict[str, _ObjectSlot] = {}
-        self._slot: _ObjectSlot | None = None
+        self.backend: Backend = _make_backend(self.config, self.scenario, meshcat)
+        self._spec = None
         self._obs: dict[str, np.ndarray] | None = None
         self._X_WG = np.eye(4)
         self._steps = 0
         self._command_id = 0
         self._pending_seed: int | None = None  # seed for the first reset when none is given
-        # Wall-clock split of where env time goes (read by scripts/bench_env.py).
-        self.timing = {"physics": 0.0, "rendering": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
+
+    @property
+    def timing(self) -> dict:
+        """Wall-clock split of where env time goes (read by scripts/bench_env.py)."""
+        return self.backend.timing
 
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -109,31 +100,19 @@ class PoseAlignmentEnv(gym.Env):
             seed, self._pending_seed = self._pending_seed, None
         super().reset(seed=seed)
         rng = self.np_random
-        spec = self._objects[int(rng.integers(len(self._objects)))] if len(self._objects) > 1 else self._objects[0]
-        slot = self._slot_for(spec)
-        self._slot = slot
-        root = slot.simulator.get_mutable_context()
-        root.SetTimeStateAndParametersFrom(slot.initial_context)
-        slot.task.observer.set_sampling_seed(slot.task.observer.GetMyMutableContextFromRoot(root), int(rng.integers(2**31)))
-        X_WO0, self._X_WG = self._sample_initial_and_goal(slot, rng)
-        st = slot.task.station
-        plant_ctx = st.plant.GetMyMutableContextFromRoot(root)
-        st.plant.SetFreeBodyPose(plant_ctx, st.object_body, RigidTransform(X_WO0))
-        st.plant.SetFreeBodySpatialVelocity(plant_ctx, st.object_body, _zero_twist())
-        set_gripper(slot.task, root, np.asarray(self.scenario.gripper_home))
-        slot.task.diagram.GetInputPort("primitive.command").FixValue(root, None)
-        slot.simulator.Initialize()
-        slot.simulator.AdvanceTo(self.config.reset_settle)
+        self._spec = self._objects[int(rng.integers(len(self._objects)))] if len(self._objects) > 1 else self._objects[0]
+        self.backend.load_object(self._spec)
+        sampling_seed = int(rng.integers(2**31))
+        X_WO0, self._X_WG = self._sample_initial_and_goal(np.asarray(self._spec.stable_poses, float), rng)
+        self.backend.reset(X_WO0, sampling_seed)
         self._steps = 0
         obs = self._observe()
-        info = self._info(obs, executed=True, reason="reset")
-        return obs, info
+        return obs, self._info(obs, executed=True, reason="reset")
 
     def step(self, action: dict):
-        if self._obs is None or self._slot is None:
+        if self._obs is None:
             raise RuntimeError("call reset() before step()")
         idx, motion = validate_action(action, self._obs)
-        slot = self._slot
         self._command_id += 1
         cmd = PrimitiveCommand(
             self._command_id,
@@ -141,18 +120,14 @@ class PoseAlignmentEnv(gym.Env):
             self._obs["normals"][idx].astype(float),
             motion,
         )
-        t0 = time.perf_counter()
         failure = ""
         try:
-            outcome = run_primitive(slot.task, slot.simulator, cmd)
-        except SimulationError as err:
+            outcome = self.backend.execute(cmd)
+        except SimulationError as err:  # recorded as a failed step, never a crashed run
             outcome = PrimitiveOutcome(False, f"simulation error: {err}", 0.0)
             failure = "simulation_error"
-        self.timing["physics"] += time.perf_counter() - t0
-        self.timing["sim_seconds"] += outcome.sim_seconds
-        self.timing["steps"] += 1
         self._steps += 1
-        obs = self._observe() if not failure else self._obs
+        obs = self._observe() if not failure else {k: self._obs[k] for k in OBS_KEYS}
         info = self._info(obs, outcome.executed, outcome.reason)
         if not failure:
             if not self._object_in_bin():
@@ -166,14 +141,9 @@ class PoseAlignmentEnv(gym.Env):
         return obs, float(reward), terminated, truncated, info
 
     def render(self):
-        if self.render_mode != "rgb_array" or self._slot is None:
+        if self.render_mode != "rgb_array" or self._spec is None:
             return None
-        root = self._slot.simulator.get_context()
-        cam = self.scenario.cameras[0].name
-        image = self._slot.task.station.diagram.GetOutputPort(f"{cam}.rgb_image").Eval(
-            self._slot.task.station.diagram.GetMyContextFromRoot(root)
-        )
-        return np.asarray(image.data)[..., :3].copy()
+        return self.backend.render_rgb()
 
     # -- task pieces ------------------------------------------------------------------------------
     @property
@@ -181,34 +151,22 @@ class PoseAlignmentEnv(gym.Env):
         return self._X_WG.copy()
 
     def object_pose(self) -> np.ndarray:
-        st = self._slot.task.station
-        ctx = st.plant.GetMyContextFromRoot(self._slot.simulator.get_context())
-        return st.plant.EvalBodyPoseInWorld(ctx, st.object_body).GetAsMatrix4()
+        return self.backend.object_pose()
 
     @property
-    def task_diagram(self) -> TaskDiagram | None:
-        return None if self._slot is None else self._slot.task
+    def task_diagram(self):
+        """The Drake task diagram (Drake engine only)."""
+        return getattr(self.backend, "task_diagram", None)
 
     @property
-    def simulator(self) -> Simulator | None:
-        return None if self._slot is None else self._slot.simulator
+    def simulator(self):
+        return getattr(self.backend, "simulator", None)
 
     def _observe(self) -> dict[str, np.ndarray]:
-        t0 = time.perf_counter()
-        slot = self._slot
-        root = slot.simulator.get_context()
-        station_ctx = slot.task.station.diagram.GetMyContextFromRoot(root)
-        for cam in self.scenario.cameras:  # render first (cached in the context) to time it apart
-            slot.task.station.diagram.GetOutputPort(f"{cam.name}.depth_image").Eval(station_ctx)
-            slot.task.station.diagram.GetOutputPort(f"{cam.name}.label_image").Eval(station_ctx)
-        t1 = time.perf_counter()
-        self.timing["rendering"] += t1 - t0
-        raw = slot.task.diagram.GetOutputPort("observation").Eval(root)
-        obs = {k: v.copy() for k, v in raw.items()}
+        obs = self.backend.observe()
         obs["flow"] = ground_truth_flow(obs["points"], self.object_pose(), self._X_WG, obs["object_mask"])
-        self.timing["perception"] += time.perf_counter() - t1
         self._obs = obs
-        return {k: obs[k] for k in ("points", "normals", "flow", "object_mask", "valid")}
+        return {k: obs[k] for k in OBS_KEYS}
 
     def _info(self, obs: dict, executed: bool, reason: str) -> dict[str, Any]:
         d = mean_flow_distance(obs["flow"], obs["object_mask"])
@@ -217,8 +175,8 @@ class PoseAlignmentEnv(gym.Env):
             "goal_distance": d,
             "action_executed": bool(executed),
             "execution_note": reason,
-            "object_name": self._slot.name,
-            "object_category": self._slot.category,
+            "object_name": self._spec.name,
+            "object_category": self._spec.category,
             "object_points": int((obs["object_mask"] > 0.5).sum()),
             "steps": self._steps,
             "failure": "",
@@ -242,8 +200,7 @@ class PoseAlignmentEnv(gym.Env):
         hi = np.asarray(self.scenario.bin_bounds.upper[:2]) - self.config.placement_margin
         return rng.uniform(lo, hi)
 
-    def _sample_initial_and_goal(self, slot: _ObjectSlot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        poses = slot.stable_poses
+    def _sample_initial_and_goal(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         centre = np.zeros(2)
         if self.config.task == "planar":
             X0 = self._place(poses[0], centre, 0.0)
@@ -256,24 +213,15 @@ class PoseAlignmentEnv(gym.Env):
         start = self._place(poses[int(rng.integers(len(poses)))], self._random_xy(rng), rng.uniform(-np.pi, np.pi))
         return start, goal
 
-    def _slot_for(self, spec) -> _ObjectSlot:
-        if spec.name not in self._slots:
-            scenario = dc.replace(self.scenario, object_sdf=str(spec.sdf_path))
-            task = MakeTaskDiagram(scenario, self.config.perception, self.config.primitive, meshcat=self._meshcat)
-            simulator = Simulator(task.diagram)
-            simulator.set_target_realtime_rate(0.0)
-            root = simulator.get_mutable_context()
-            task.diagram.GetInputPort("primitive.command").FixValue(root, None)
-            self._slots[spec.name] = _ObjectSlot(
-                spec.name, spec.category, np.asarray(spec.stable_poses, float), task, simulator, root.Clone()
-            )
-        return self._slots[spec.name]
 
+def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> Backend:
+    if config.engine == "mujoco":
+        from hacman_drake.twin.backend import MujocoBackend
 
-def _zero_twist():
-    from pydrake.multibody.math import SpatialVelocity
+        return MujocoBackend(scenario, config.perception, config.primitive, config.reset_settle)
+    from hacman_drake.envs.drake_backend import DrakeBackend
 
-    return SpatialVelocity(np.zeros(3), np.zeros(3))
+    return DrakeBackend(scenario, config.perception, config.primitive, config.reset_settle, meshcat=meshcat)
 
 
 def _load_objects(object_set: str):

@@ -78,9 +78,7 @@ def test_bad_actions_are_clear_errors(env):
 def test_object_leaving_the_bin_ends_the_episode(env):
     obs, _ = env.reset(seed=4)
     e = env.unwrapped
-    st = e.task_diagram.station
-    ctx = st.plant.GetMyMutableContextFromRoot(e.simulator.get_mutable_context())
-    st.plant.SetFreeBodyPose(ctx, st.object_body, RigidTransform([0.6, 0.0, 0.03]))  # off the table
+    e.backend.set_object_pose(RigidTransform([0.6, 0.0, 0.03]).GetAsMatrix4())  # off the table
     obs, reward, terminated, truncated, info = env.step(_object_action(obs))
     assert terminated and not info["success"]
     assert info["failure"] in ("object_left_bin", "object_not_observed")
