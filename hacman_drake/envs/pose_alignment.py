@@ -20,6 +20,7 @@ from hacman_drake.envs.backend import Backend
 from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
 from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
 from hacman_drake.perception.point_cloud import PerceptionConfig
+from hacman_drake.perception.registration import RegistrationConfig, register, registration_flow
 from hacman_drake.scenario import Scenario, load_scenario
 from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError
 
@@ -45,12 +46,18 @@ class PoseAlignmentConfig:
     out_of_bin_margin: float = 0.02
     scenario_file: str | None = None
     engine: str = "drake"  # drake | mujoco (the cross-check twin)
+    # Where goal flow comes from: ground-truth correspondences, or registration of the observed
+    # object cloud to a goal cloud recorded at reset (as on the real robot).
+    goal_source: str = "ground_truth"  # ground_truth | registration
+    registration: RegistrationConfig = dc.field(default_factory=RegistrationConfig)
     perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)
     primitive: PrimitiveConfig = dc.field(default_factory=PrimitiveConfig)
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; choose one of {TASKS}")
+        if self.goal_source not in ("ground_truth", "registration"):
+            raise ValueError(f"unknown goal_source {self.goal_source!r}; choose ground_truth or registration")
         if self.engine not in ENGINES:
             raise ValueError(f"unknown engine {self.engine!r}; choose one of {ENGINES}")
 
@@ -88,6 +95,9 @@ class PoseAlignmentEnv(gym.Env):
         self._steps = 0
         self._command_id = 0
         self._pending_seed: int | None = None  # seed for the first reset when none is given
+        self._goal_cloud: np.ndarray | None = None
+        self._true_flow = np.zeros((n, 3), np.float32)
+        self._registration = None
 
     @property
     def timing(self) -> dict:
@@ -104,6 +114,9 @@ class PoseAlignmentEnv(gym.Env):
         self.backend.load_object(self._spec)
         sampling_seed = int(rng.integers(2**31))
         X_WO0, self._X_WG = self._sample_initial_and_goal(np.asarray(self._spec.stable_poses, float), rng)
+        self._goal_cloud = None
+        if self.config.goal_source == "registration":
+            self._goal_cloud = self._record_goal_cloud(X_WO0, sampling_seed)
         self.backend.reset(X_WO0, sampling_seed)
         self._steps = 0
         obs = self._observe()
@@ -162,17 +175,46 @@ class PoseAlignmentEnv(gym.Env):
     def simulator(self):
         return getattr(self.backend, "simulator", None)
 
+    def _record_goal_cloud(self, X_WO0: np.ndarray, sampling_seed: int) -> np.ndarray:
+        """The goal cloud a real setup would record: the object observed at rest in its goal pose."""
+        self.backend.reset(self._X_WG, sampling_seed)
+        obs = self.backend.observe()
+        return obs["points"][(obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)].copy()
+
     def _observe(self) -> dict[str, np.ndarray]:
         obs = self.backend.observe()
         obs["flow"] = ground_truth_flow(obs["points"], self.object_pose(), self._X_WG, obs["object_mask"])
+        self._true_flow = obs["flow"]
+        self._registration = None
+        if self._goal_cloud is not None:
+            obj = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
+            try:
+                self._registration = register(obs["points"][obj], self._goal_cloud, self.config.registration)
+                obs["flow"] = registration_flow(obs["points"], obs["object_mask"], self._registration.T_goal_obs)
+            except ValueError:  # too few points to register: flow unknown, the episode fails below
+                obs["flow"] = np.zeros_like(obs["flow"])
         self._obs = obs
         return {k: obs[k] for k in OBS_KEYS}
 
     def _info(self, obs: dict, executed: bool, reason: str) -> dict[str, Any]:
         d = mean_flow_distance(obs["flow"], obs["object_mask"])
+        d_true = mean_flow_distance(self._true_flow, obs["object_mask"])
+        threshold = self.config.success_threshold
+        extra = {}
+        if self._goal_cloud is not None:
+            reg = self._registration
+            extra = {
+                "registration_fitness": float("nan") if reg is None else reg.fitness,
+                "registration_seconds": float("nan") if reg is None else reg.seconds,
+            }
         return {
-            "success": bool(np.isfinite(d) and d < self.config.success_threshold),
+            # With registration, `success`/`goal_distance` are the paper's "flow success" (what the
+            # robot believes) and `true_*` its "actual success"; with ground truth they coincide.
+            "success": bool(np.isfinite(d) and d < threshold),
             "goal_distance": d,
+            "true_success": bool(np.isfinite(d_true) and d_true < threshold),
+            "true_goal_distance": d_true,
+            **extra,
             "action_executed": bool(executed),
             "execution_note": reason,
             "object_name": self._spec.name,

@@ -16,6 +16,8 @@ from hacman_drake.perception.point_cloud import (
     CameraFrame,
     PerceptionConfig,
     SegmentedCloud,
+    add_point_noise,
+    apply_depth_dropout,
     fixed_size_observation,
     segment_and_downsample,
 )
@@ -67,10 +69,19 @@ class PointCloudObserver(LeafSystem):
     def config(self) -> PerceptionConfig:
         return self._config
 
+    def _rng(self, context: Context, stream: int) -> np.random.Generator:
+        seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
+        return np.random.default_rng([seed, int(round(context.get_time() * 1000.0)), stream])
+
     def frames(self, context: Context) -> list[CameraFrame]:
         frames = []
+        cfg = self._config
+        noise_rng = self._rng(context, 1)
         for c, K in zip(self._cameras, self._K):
             depth = np.asarray(self.GetInputPort(f"{c.name}.depth_image").Eval(context).data)[..., 0]
+            if depth.shape != (c.height, c.width):
+                raise ValueError(f"{c.name}: depth image is {depth.shape[1]}x{depth.shape[0]}, expected {c.width}x{c.height}")
+            depth = apply_depth_dropout(depth, cfg.depth_dropout_patches, cfg.depth_dropout_size, noise_rng)
             label = None
             if self._use_labels:
                 label = np.asarray(self.GetInputPort(f"{c.name}.label_image").Eval(context).data)[..., 0]
@@ -90,6 +101,5 @@ class PointCloudObserver(LeafSystem):
 
     def _calc_observation(self, context: Context, output) -> None:
         cloud = self.get_output_port(1).Eval(context)
-        seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
-        rng = np.random.default_rng([seed, int(round(context.get_time() * 1000.0))])
-        output.set_value(fixed_size_observation(cloud, self._config, rng))
+        obs = fixed_size_observation(cloud, self._config, self._rng(context, 0))
+        output.set_value(add_point_noise(obs, self._config.point_noise_std, self._rng(context, 2)))

@@ -31,6 +31,11 @@ class PerceptionConfig:
     # Background pixels are back-projected on a grid with this stride (object pixels all): at 2 cm
     # voxels the background has ~10 pixels per voxel edge, so a stride of 2 loses nothing.
     background_pixel_stride: int = 2
+    # Observation noise for robustness studies (off by default): square depth dropout patches per
+    # camera image, and Gaussian noise (std, metres) on every observed point.
+    depth_dropout_patches: int = 0
+    depth_dropout_size: int = 12
+    point_noise_std: float = 0.0
 
 
 @dc.dataclass
@@ -168,6 +173,26 @@ def segment_and_downsample(
     cam_positions = np.array([f.position_W for f in frames])
     normals = estimate_normals(obj_m3, cam_positions[cam_m] if len(obj_m3) else obj_m3, config.normal_radius, config.normal_max_nn)
     return SegmentedCloud(obj_m3, normals, bg_m3)
+
+
+def apply_depth_dropout(depth_hw: np.ndarray, patches: int, size: int, rng: np.random.Generator) -> np.ndarray:
+    """Blank `patches` random size x size squares (as invalid, 0 m), like missing returns on real sensors."""
+    if patches <= 0:
+        return depth_hw
+    out = np.array(depth_hw, dtype=np.float32, copy=True)
+    h, w = out.shape[:2]
+    for v, u in zip(rng.integers(0, max(h - size, 1), patches), rng.integers(0, max(w - size, 1), patches)):
+        out[v : v + size, u : u + size] = 0.0
+    return out
+
+
+def add_point_noise(obs: dict[str, np.ndarray], std: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Gaussian jitter on the valid points only, so padding stays at the origin."""
+    if std <= 0.0:
+        return obs
+    valid = obs["valid"] > 0.5
+    obs["points"][valid] += rng.normal(0.0, std, size=(int(valid.sum()), 3)).astype(np.float32)
+    return obs
 
 
 def _choose(count: int, k: int, rng: np.random.Generator) -> np.ndarray:

@@ -68,3 +68,15 @@ def test_goal_flow_translation_and_rotation_by_hand():
     flow = ground_truth_flow(pts, X_WO, X_WG, mask)
     np.testing.assert_allclose(flow[0], [-0.1, 0.1, 0.0], atol=1e-7)
     np.testing.assert_allclose(mean_flow_distance(flow, mask), 0.1 * np.sqrt(2), atol=1e-7)
+
+
+def test_observation_noise_options_are_seeded_and_bounded():
+    from hacman_drake.perception.point_cloud import add_point_noise, apply_depth_dropout
+
+    depth = np.ones((40, 60), np.float32)
+    out = apply_depth_dropout(depth, patches=3, size=5, rng=np.random.default_rng(0))
+    assert 0 < (out == 0).sum() <= 3 * 25 and (depth == 1).all()  # input untouched
+    np.testing.assert_array_equal(out, apply_depth_dropout(depth, 3, 5, np.random.default_rng(0)))
+    obs = {"points": np.zeros((6, 3), np.float32), "valid": np.array([1, 1, 1, 1, 0, 0], np.float32)}
+    noisy = add_point_noise({k: v.copy() for k, v in obs.items()}, 0.01, np.random.default_rng(1))
+    assert np.all(noisy["points"][4:] == 0) and 0.001 < np.abs(noisy["points"][:4]).mean() < 0.03
