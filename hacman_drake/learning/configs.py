@@ -117,14 +117,14 @@ class Config:
 def cpu_small() -> Config:
     """Narrow network on few points and neighbours: ~20x cheaper than `paper`, for CPU training."""
     bb = BackboneConfig(
-        sa1_ratio=0.25, sa1_radius=0.25, sa1_mlp=[32, 32, 64],
-        sa2_ratio=0.25, sa2_radius=0.5, sa2_mlp=[64, 64, 128],
-        global_mlp=[128, 256], fp3_mlp=[128, 128], fp2_mlp=[128, 64], fp1_mlp=[64, 64],
+        sa1_ratio=0.25, sa1_radius=0.25, sa1_mlp=[16, 32],
+        sa2_ratio=0.25, sa2_radius=0.5, sa2_mlp=[32, 64],
+        global_mlp=[64, 128], fp3_mlp=[64], fp2_mlp=[64], fp1_mlp=[64],
         max_neighbors=16, interp_k=3,
     )
     return Config(
         name="cpu-small",
-        network=NetworkConfig(backbone=bb, critic_mlp=[64, 64], actor_mlp=[64, 64]),
+        network=NetworkConfig(backbone=bb, critic_mlp=[64, 64], actor_mlp=[64]),
         obs=ObsConfig(num_object_points=64, num_background_points=64),
         algo=AlgoConfig(initial_steps=1000),
         train=TrainConfig(num_workers=2, buffer_size=100_000, eval_every=1000, checkpoint_every=1000,

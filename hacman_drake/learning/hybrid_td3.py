@@ -88,9 +88,9 @@ class HybridTD3:
     @torch.no_grad()
     def point_values(self, obs: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
         """(Q1 map (B,N), motion map (B,N,3)) of the online networks, for acting and logging."""
-        motion_bn3 = self.actor(obs.x_bnc, obs.plan)
-        q1_bn = self.critic.q1_only(self.critic.features(obs.x_bnc, obs.plan), motion_bn3)
-        return q1_bn, motion_bn3
+        motion_bc3 = self.actor(obs.x_bnc, obs.plan)
+        q1_bc = self.critic.q1_only(self.critic.features(obs.x_bnc, obs.plan), motion_bc3)
+        return obs.to_full(q1_bc), obs.to_full(motion_bc3)
 
     # ------------------------------------------------------------------ learning
     def update(self, batch: Batch) -> dict[str, float]:
@@ -101,10 +101,10 @@ class HybridTD3:
             noise = (torch.randn(m_next.shape, generator=self.gen, device=self.device) * a.target_noise)
             m_next = (m_next + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
             q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
-            y_b = hybrid_target(q1n, q2n, nxt.candidates_bn, batch.reward_b, batch.terminated_b,
+            y_b = hybrid_target(q1n, q2n, nxt.candidates_bc, batch.reward_b, batch.terminated_b,
                                 a.gamma, a.beta, a.q_clamp, a.location_policy)
         f_bnc = self.critic.features(batch.obs.x_bnc, batch.obs.plan)
-        f_bc = f_bnc[torch.arange(f_bnc.shape[0], device=self.device), batch.point_b]
+        f_bc = f_bnc[torch.arange(f_bnc.shape[0], device=self.device), batch.obs.col_of[batch.point_b]]
         q1_b, q2_b = self.critic.q(f_bc, batch.motion_b3)
         critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
         self.critic_opt.zero_grad(set_to_none=True)
@@ -114,7 +114,8 @@ class HybridTD3:
             torch.nn.utils.clip_grad_norm_(self.critic.parameters(), a.grad_clip)
         self.critic_opt.step()
         self.critic_updates += 1
-        out = {"critic_loss": float(critic_loss), "q_mean": float(q1_b.mean()), "target_mean": float(y_b.mean()),
+        out = {"critic_loss": float(critic_loss.detach()), "q_mean": float(q1_b.detach().mean()),
+               "target_mean": float(y_b.mean()),
                "critic_grad_norm": critic_gn}
         if self.critic_updates % a.policy_delay == 0:
             out.update(self._actor_step(batch.obs))
@@ -127,7 +128,7 @@ class HybridTD3:
             f_bnc = self.critic.features(obs.x_bnc, obs.plan)
         motion_bn3 = self.actor(obs.x_bnc, obs.plan)
         q1_bn = self.critic.q1_only(f_bnc, motion_bn3)
-        loss = hybrid_actor_loss(q1_bn, obs.candidates_bn, a.beta, a.location_policy)
+        loss = hybrid_actor_loss(q1_bn, obs.candidates_bc, a.beta, a.location_policy)
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         gn = _grad_norm(self.actor.parameters())
@@ -136,7 +137,7 @@ class HybridTD3:
         self.actor_opt.step()
         self.critic.zero_grad(set_to_none=True)  # the actor pass left grads on the Q head
         self.actor_updates += 1
-        return {"actor_loss": float(loss), "actor_grad_norm": gn}
+        return {"actor_loss": float(loss.detach()), "actor_grad_norm": gn}
 
     @torch.no_grad()
     def _soft_update(self) -> None:

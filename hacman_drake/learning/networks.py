@@ -58,15 +58,36 @@ class CriticMap(nn.Module):
 
 
 class ObsBatch:
-    """A batch of learner observations as tensors plus the shared sampling plan."""
+    """A batch of learner observations as tensors plus the shared sampling plan.
 
-    def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig):
+    Per-point outputs live on `cols` (columns with a candidate in some sample); `candidates_bc`
+    is the candidate mask on those columns and `col_of` maps a full point index to its column.
+    """
+
+    def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig, fps=None):
         self.valid_bn = valid_bn.bool()
         self.candidates_bn = self.valid_bn & (object_mask_bn > 0.5)
-        self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone)
+        n = self.valid_bn.shape[1]
+        self.cols = self.candidates_bn.any(0).nonzero().squeeze(-1)
+        if self.cols.numel() == 0:  # no candidates anywhere: keep one column so shapes stay valid
+            self.cols = torch.zeros(1, dtype=torch.long, device=self.valid_bn.device)
+        self.candidates_bc = self.candidates_bn[:, self.cols]
+        self.col_of = torch.full((n,), -1, dtype=torch.long, device=self.valid_bn.device)
+        self.col_of[self.cols] = torch.arange(len(self.cols), device=self.valid_bn.device)
+        self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone, self.cols, fps)
         self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
+
+    def to_full(self, v_bc: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
+        """Scatter per-column values (B, C', ...) back to all N points."""
+        b, n = self.valid_bn.shape
+        out = torch.full((b, n, *v_bc.shape[2:]), fill, dtype=v_bc.dtype, device=v_bc.device)
+        out[:, self.cols] = v_bc
+        return out
 
     @classmethod
     def from_arrays(cls, obs: dict, cfg: NetworkConfig, device: torch.device) -> "ObsBatch":
         t = {k: torch.as_tensor(obs[k], device=device) for k in ("points", "flow", "object_mask", "valid")}
-        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg)
+        fps = None
+        if "fps1" in obs and "fps2" in obs:
+            fps = (torch.as_tensor(obs["fps1"], device=device).long(), torch.as_tensor(obs["fps2"], device=device).long())
+        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg, fps)

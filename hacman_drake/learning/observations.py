@@ -39,8 +39,9 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
         "valid": np.zeros(size, np.float32),
         "index": np.full(size, -1, np.int64),
     }
-    out["points"][:k] = obs["points"][keep]
-    out["flow"][:k] = obs["flow"][keep]
+    # rounded to float16 precision here so acting and replay (stored as float16) see the same input
+    out["points"][:k] = np.asarray(obs["points"][keep], np.float16)
+    out["flow"][:k] = np.asarray(obs["flow"][keep], np.float16)
     out["object_mask"][:k] = obj[keep]
     out["valid"][:k] = valid[keep]
     out["index"][:k] = keep
@@ -48,4 +49,25 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
 
 
 def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    return {k: np.stack([o[k] for o in obs_list]) for k in LEARNER_KEYS}
+    keys = LEARNER_KEYS + tuple(k for k in FPS_KEYS if k in obs_list[0])
+    return {k: np.stack([o[k] for o in obs_list]) for k in keys}
+
+
+FPS_KEYS = ("fps1", "fps2")
+
+
+def attach_fps(obs_list: list[dict[str, np.ndarray]], backbone_cfg) -> None:
+    """Compute the two FPS levels once per observation (batched) and keep them with it.
+
+    FPS is the only sequential sampling step; caching it in the observation means the replay
+    buffer stores 2 small index arrays instead of every update re-running it for s and s'.
+    """
+    import torch
+
+    from hacman_drake.learning.pointnet2 import fps_indices
+
+    pts = torch.as_tensor(np.stack([o["points"] for o in obs_list]))
+    valid = torch.as_tensor(np.stack([o["valid"] for o in obs_list])) > 0.5
+    idx1, idx2 = fps_indices(pts, valid, backbone_cfg)
+    for o, i1, i2 in zip(obs_list, idx1.numpy(), idx2.numpy()):
+        o["fps1"], o["fps2"] = i1.astype(np.int16), i2.astype(np.int16)

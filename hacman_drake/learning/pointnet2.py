@@ -103,7 +103,11 @@ def normalize_positions(pos_bn3: torch.Tensor, valid_bn: torch.Tensor) -> tuple[
 # ----------------------------------------------------------------------------- sampling plan
 @dataclass
 class SamplingPlan:
-    """Everything PointNet++ needs that depends on xyz only (shared by all networks on a batch)."""
+    """Everything PointNet++ needs that depends on xyz only (shared by all networks on a batch).
+
+    Per-point outputs are only produced at `out_cols` (columns holding a candidate point in some
+    sample): background points feed the set abstractions but are never scored.
+    """
 
     pos0_bn3: torch.Tensor
     valid0_bn: torch.Tensor
@@ -112,36 +116,57 @@ class SamplingPlan:
     pos1_bm3: torch.Tensor
     valid1_bm: torch.Tensor
     nbr1_bmk: torch.Tensor
-    nmask1_bmk: torch.Tensor
     idx2_bm: torch.Tensor
     pos2_bm3: torch.Tensor
     valid2_bm: torch.Tensor
     nbr2_bmk: torch.Tensor
-    nmask2_bmk: torch.Tensor
     up2_idx: torch.Tensor  # level2 -> level1 interpolation
     up2_w: torch.Tensor
-    up1_idx: torch.Tensor  # level1 -> level0 interpolation
+    out_cols: torch.Tensor  # level-0 columns that get per-point outputs
+    up1_idx: torch.Tensor  # level1 -> level0[out_cols] interpolation
     up1_w: torch.Tensor
 
 
-def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneConfig) -> SamplingPlan:
-    """Two FPS + ball-query levels and the two k-NN interpolation maps, with no gradients."""
+def fps_sizes(n: int, cfg: BackboneConfig) -> tuple[int, int]:
+    m1 = max(1, math.ceil(cfg.sa1_ratio * n))
+    return m1, max(1, math.ceil(cfg.sa2_ratio * m1))
+
+
+def fps_indices(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    """The two sequential FPS levels (the only non-vectorised step), cacheable per observation."""
+    with torch.no_grad():
+        valid_bn = valid_bn.bool()
+        pos0, _ = normalize_positions(points_bn3.float(), valid_bn)
+        m1, m2 = fps_sizes(pos0.shape[1], cfg)
+        idx1, valid1 = farthest_point_sample(pos0, valid_bn, m1)
+        idx2, _ = farthest_point_sample(gather_points(pos0, idx1), valid1, m2)
+    return idx1, idx2
+
+
+def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneConfig,
+               out_cols: torch.Tensor | None = None, fps: tuple[torch.Tensor, torch.Tensor] | None = None) -> SamplingPlan:
+    """FPS (or cached FPS indices), ball queries and k-NN interpolation maps, with no gradients."""
     with torch.no_grad():
         valid_bn = valid_bn.bool()
         pos0, scale_b = normalize_positions(points_bn3.float(), valid_bn)
-        n = pos0.shape[1]
-        m1 = max(1, math.ceil(cfg.sa1_ratio * n))
-        idx1, valid1 = farthest_point_sample(pos0, valid_bn, m1)
+        b, n, _ = pos0.shape
+        if fps is None:
+            fps = fps_indices(points_bn3, valid_bn, cfg)
+        idx1, idx2 = fps[0].long(), fps[1].long()
+        ar = lambda m: torch.arange(m, device=pos0.device).unsqueeze(0)  # noqa: E731
+        n_valid = valid_bn.sum(1, keepdim=True)
+        valid1 = ar(idx1.shape[1]) < n_valid
+        valid2 = ar(idx2.shape[1]) < valid1.sum(1, keepdim=True)
         pos1 = gather_points(pos0, idx1)
-        nbr1, nmask1 = ball_query(pos0, valid_bn, pos1, cfg.sa1_radius, cfg.max_neighbors)
-        m2 = max(1, math.ceil(cfg.sa2_ratio * m1))
-        idx2, valid2 = farthest_point_sample(pos1, valid1, m2)
+        nbr1, _ = ball_query(pos0, valid_bn, pos1, cfg.sa1_radius, cfg.max_neighbors)
         pos2 = gather_points(pos1, idx2)
-        nbr2, nmask2 = ball_query(pos1, valid1, pos2, cfg.sa2_radius, cfg.max_neighbors)
+        nbr2, _ = ball_query(pos1, valid1, pos2, cfg.sa2_radius, cfg.max_neighbors)
         up2_idx, up2_w = knn_weights(pos2, valid2, pos1, cfg.interp_k)
-        up1_idx, up1_w = knn_weights(pos1, valid1, pos0, cfg.interp_k)
-    return SamplingPlan(pos0, valid_bn, scale_b, idx1, pos1, valid1, nbr1, nmask1, idx2, pos2, valid2, nbr2,
-                        nmask2, up2_idx, up2_w, up1_idx, up1_w)
+        if out_cols is None:
+            out_cols = torch.arange(n, device=pos0.device)
+        up1_idx, up1_w = knn_weights(pos1, valid1, pos0[:, out_cols], cfg.interp_k)
+    return SamplingPlan(pos0, valid_bn, scale_b, idx1, pos1, valid1, nbr1, idx2, pos2, valid2, nbr2,
+                        up2_idx, up2_w, out_cols, up1_idx, up1_w)
 
 
 # ----------------------------------------------------------------------------- modules
@@ -162,10 +187,10 @@ class SetAbstraction(nn.Module):
         super().__init__()
         self.net = mlp([in_ch + 3] + channels)
 
-    def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk, nmask_bmk):
+    def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk):
+        # masked neighbour slots repeat the first (always inside) neighbour, so a plain max is exact
         rel_bmk3 = gather_points(pos_bn3, nbr_bmk) - center_bm3.unsqueeze(2)
         h_bmkc = self.net(torch.cat([gather_points(x_bnc, nbr_bmk), rel_bmk3], dim=-1))
-        h_bmkc = h_bmkc.masked_fill(~nmask_bmk.unsqueeze(-1), float("-inf"))
         return h_bmkc.amax(dim=2)
 
 
@@ -182,7 +207,7 @@ class GlobalSetAbstraction(nn.Module):
 
 
 class PointNet2Seg(nn.Module):
-    """Segmentation-style PointNet++: per-point features (B, N, out_dim) plus the global feature."""
+    """Segmentation-style PointNet++: per-point features (B, len(out_cols), out_dim) + global feature."""
 
     def __init__(self, in_features: int, cfg: BackboneConfig):
         super().__init__()
@@ -201,11 +226,11 @@ class PointNet2Seg(nn.Module):
 
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> tuple[torch.Tensor, torch.Tensor]:
         p = plan
-        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk, p.nmask1_bmk)
-        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk, p.nmask2_bmk)
+        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
+        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
         g_bc = self.sa3(x2, p.pos2_bm3, p.valid2_bm)
         # FP k=1 from the single global point is a broadcast
         h2 = self.fp3(torch.cat([g_bc.unsqueeze(1).expand(-1, x2.shape[1], -1), x2], dim=-1))
         h1 = self.fp2(torch.cat([interpolate(h2, p.up2_idx, p.up2_w), x1], dim=-1))
-        h0 = self.fp1(torch.cat([interpolate(h1, p.up1_idx, p.up1_w), x_bnc], dim=-1))
+        h0 = self.fp1(torch.cat([interpolate(h1, p.up1_idx, p.up1_w), x_bnc[:, p.out_cols]], dim=-1))
         return h0, g_bc

@@ -1,0 +1,138 @@
+"""Versioned, atomic checkpoints: plain files only (state_dict tensors, YAML, JSON, NPZ).
+
+Layout of a run's `checkpoints/` folder:
+  ckpt-<step>/  weights.pt (actor+critic state_dicts), config.yaml, meta.json,
+                trainer_state.pt (targets, optimisers, counters, RNG states), buffer.npz (optional)
+  best-<step>/  weights.pt, config.yaml, meta.json (the best evaluation so far)
+  latest.json / best.json   pointers, replaced atomically after the folder is complete
+Every tensor file loads with torch.load(weights_only=True): no pickled code paths, so renaming a
+module cannot break old checkpoints; `format_version` guards the layout itself.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from hacman_drake.learning.configs import FORMAT_VERSION, Config, config_from_dict, config_to_dict, save_config
+
+import yaml
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint is missing, incomplete, corrupt or of an unsupported format."""
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def save_checkpoint(ckpt_root: str | Path, kind: str, step: int, cfg: Config, weights: dict[str, Any],
+                    meta: dict[str, Any], trainer_state: dict | None = None, buffer=None, keep: int = 2) -> Path:
+    """Write a complete checkpoint folder under a temp name, rename it, then move the pointer.
+
+    kind is "ckpt" (full, for resume) or "best" (weights only, for evaluation/shipping).
+    """
+    root = Path(ckpt_root)
+    root.mkdir(parents=True, exist_ok=True)
+    final = root / f"{kind}-{step:09d}"
+    tmp = root / f".tmp-{kind}-{step:09d}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    torch.save(weights, tmp / "weights.pt")
+    save_config(cfg, tmp / "config.yaml")
+    (tmp / "meta.json").write_text(json.dumps({"format_version": FORMAT_VERSION, "step": step, **meta}, indent=2))
+    if trainer_state is not None:
+        torch.save(trainer_state, tmp / "trainer_state.pt")
+    if buffer is not None:
+        buffer.save(str(tmp / "buffer.npz"))
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    pointer = root / ("latest.json" if kind == "ckpt" else "best.json")
+    _write_json(pointer, {"format_version": FORMAT_VERSION, "path": final.name, "step": step})
+    old = sorted(p for p in root.glob(f"{kind}-*") if p.is_dir() and p != final)
+    for p in old[: max(0, len(old) - (keep - 1))]:
+        shutil.rmtree(p, ignore_errors=True)
+    return final
+
+
+def resolve(path: str | Path, prefer: str = "best") -> Path:
+    """A checkpoint folder from: the folder, its weights.pt, a run folder, or its checkpoints/ folder."""
+    p = Path(path)
+    if not p.exists():
+        raise CheckpointError(f"checkpoint {str(p)!r} does not exist")
+    if p.is_file():
+        p = p.parent
+    if (p / "weights.pt").exists():
+        return p
+    order = ["best.json", "latest.json"] if prefer == "best" else ["latest.json", "best.json"]
+    for root in (p / "checkpoints", p):
+        for name in order:
+            ptr = root / name
+            if ptr.exists():
+                try:
+                    target = root / json.loads(ptr.read_text())["path"]
+                except (json.JSONDecodeError, KeyError) as err:
+                    raise CheckpointError(f"checkpoint pointer {ptr} is corrupt: {err}") from err
+                if not (target / "weights.pt").exists():
+                    raise CheckpointError(f"{ptr} points at {target}, which has no weights.pt")
+                return target
+    raise CheckpointError(f"no checkpoint found in {str(path)!r} (expected weights.pt, or checkpoints/latest.json)")
+
+
+def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict, dict]:
+    """(folder, config, weights, meta); raises CheckpointError with the reason when unusable."""
+    folder = resolve(path, prefer)
+    try:
+        meta = json.loads((folder / "meta.json").read_text())
+        cfg_dict = yaml.safe_load((folder / "config.yaml").read_text())
+    except (OSError, json.JSONDecodeError, yaml.YAMLError) as err:
+        raise CheckpointError(f"checkpoint {folder} has unreadable meta.json/config.yaml: {err}") from err
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"checkpoint {folder} has format_version {meta.get('format_version')!r}; "
+                              f"this build reads {FORMAT_VERSION}")
+    try:
+        cfg = config_from_dict(cfg_dict)
+    except (ValueError, TypeError) as err:
+        raise CheckpointError(f"checkpoint {folder} config.yaml is invalid: {err}") from err
+    try:
+        weights = torch.load(folder / "weights.pt", map_location="cpu", weights_only=True)
+    except Exception as err:  # noqa: BLE001 - torch raises many types for bad files
+        raise CheckpointError(f"checkpoint {folder}/weights.pt is corrupt or truncated: {err}") from err
+    if not isinstance(weights, dict) or not {"actor", "critic"} <= set(weights):
+        raise CheckpointError(f"checkpoint {folder}/weights.pt lacks actor/critic state_dicts")
+    return folder, cfg, weights, meta
+
+
+def load_trainer_state(folder: Path) -> dict:
+    try:
+        return torch.load(folder / "trainer_state.pt", map_location="cpu", weights_only=True)
+    except FileNotFoundError as err:
+        raise CheckpointError(f"{folder} has no trainer_state.pt: it is an evaluation checkpoint, not a resumable one") from err
+    except Exception as err:  # noqa: BLE001
+        raise CheckpointError(f"{folder}/trainer_state.pt is corrupt: {err}") from err
+
+
+def load_policy(path: str | Path, device: str | torch.device = "cpu"):
+    """(HybridTD3 with loaded weights, config, meta): what `eval` and `demo` need, nothing else."""
+    from hacman_drake.learning.hybrid_td3 import HybridTD3
+
+    _, cfg, weights, meta = load_checkpoint(path)
+    agent = HybridTD3(cfg, device=device)
+    try:
+        agent.load_state_dict(weights, weights_only=True)
+    except RuntimeError as err:
+        raise CheckpointError(f"weights in {path} do not match their config.yaml: {err}") from err
+    return agent, cfg, meta
+
+
+def config_dict(cfg: Config) -> dict:
+    return config_to_dict(cfg)

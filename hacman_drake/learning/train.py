@@ -1,0 +1,297 @@
+"""The training loop: collect with the hybrid policy, update hybrid TD3, log, evaluate, checkpoint.
+
+Resume restores the learner exactly (weights, targets, optimisers, counters, replay buffer, numpy
+and torch RNG states, step/episode counters). Env episodes in flight at checkpoint time are not
+restored: envs start fresh episodes on resume (Drake env state is not serialisable).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from hacman_drake.learning import checkpoint as ckpt
+from hacman_drake.learning.collect import Collector, make_collector
+from hacman_drake.learning.configs import Config, save_config
+from hacman_drake.learning.evaluate import run_episodes, summarize
+from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3
+from hacman_drake.learning.location_policy import HybridPolicy
+from hacman_drake.learning.networks import ObsBatch
+from hacman_drake.learning.observations import attach_fps, to_learner_obs
+from hacman_drake.learning.pointnet2 import fps_sizes
+from hacman_drake.learning.replay_buffer import ReplayBuffer
+
+CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_success", "train_return",
+              "train_final_distance", "eval_success", "eval_final_distance", "q_mean", "target_mean",
+              "critic_loss", "actor_loss", "critic_grad_norm", "actor_grad_norm", "env_errors",
+              "t_env", "t_act", "t_update"]
+
+
+@dataclass
+class RunOptions:
+    variant: str
+    out_dir: Path
+    seed: int = 0
+    device: str = "cpu"
+    total_steps: int | None = None  # None = cfg.train.total_steps
+    num_workers: int | None = None
+    env_overrides: dict[str, Any] = field(default_factory=dict)
+    processes: bool = True  # worker processes (False: envs in this process)
+    max_minutes: float | None = None  # stop (with a checkpoint) after this wall time
+    progress: bool = True
+    tensorboard: bool = True
+
+
+def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
+    t = lambda a: torch.as_tensor(a, device=device)  # noqa: E731
+    return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device),
+                 next_obs=ObsBatch.from_arrays(s["next_obs"], cfg.network, device),
+                 point_b=t(s["point"]), motion_b3=t(s["motion"]).float(), reward_b=t(s["reward"]).float(),
+                 terminated_b=t(s["terminated"]))
+
+
+class Trainer:
+    def __init__(self, cfg: Config, opts: RunOptions, resume: bool = False,
+                 collector_factory: Callable[..., Collector] | None = None):
+        self.cfg, self.opts = cfg, opts
+        self.out = Path(opts.out_dir)
+        self.ckpt_root = self.out / "checkpoints"
+        self.device = torch.device(opts.device)
+        if cfg.train.torch_threads > 0:
+            torch.set_num_threads(cfg.train.torch_threads)
+        self.total_steps = opts.total_steps or cfg.train.total_steps
+        self.num_envs = opts.num_workers or cfg.train.num_workers
+        self.collector_factory = collector_factory or make_collector
+        torch.manual_seed(opts.seed)
+        self.agent = HybridTD3(cfg, self.device, seed=opts.seed)
+        self.policy = HybridPolicy(self.agent, cfg.network, cfg.algo)
+        n_pts = cfg.obs.num_object_points + cfg.obs.num_background_points
+        self.rng = np.random.default_rng(opts.seed)
+        self.buffer = self._new_buffer(n_pts) if n_pts > 0 else None
+        self.env_steps = self.episodes = self.env_errors = 0
+        self.update_credit = 0.0
+        self.best = (-1.0, float("inf"))
+        self.recent: list[dict] = []
+        self.last_eval = self.last_ckpt = 0
+        self.elapsed_before = 0.0
+        if resume:
+            self._resume()
+        else:
+            self.out.mkdir(parents=True, exist_ok=True)
+            save_config(cfg, self.out / "config.yaml")
+
+    def _new_buffer(self, n_pts: int) -> ReplayBuffer:
+        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, fps_sizes=fps_sizes(n_pts, self.cfg.network.backbone))
+
+    def _learner_obs(self, env_obs: list[dict]) -> list[dict]:
+        lobs = [to_learner_obs(o, self.cfg.obs, self.rng) for o in env_obs]
+        attach_fps(lobs, self.cfg.network.backbone)
+        return lobs
+
+    # ------------------------------------------------------------------ persistence
+    def _state(self) -> dict:
+        return {
+            "agent": self.agent.state_dict(),
+            "np_rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "counters": {"env_steps": self.env_steps, "episodes": self.episodes, "env_errors": self.env_errors,
+                         "last_eval": self.last_eval, "last_ckpt": self.last_ckpt},
+            "update_credit": self.update_credit,
+            "best": list(self.best),
+            "elapsed": self.elapsed_before + (time.time() - self.t0 if hasattr(self, "t0") else 0.0),
+            "recent": [[float(r["success"]), float(r["return"]), float(r["goal_distance"])] for r in self.recent],
+        }
+
+    def weights(self) -> dict:
+        return {"actor": self.agent.actor.state_dict(), "critic": self.agent.critic.state_dict()}
+
+    def _meta(self, extra: dict | None = None) -> dict:
+        return {"variant": self.opts.variant, "seed": self.opts.seed, "env_overrides": self.opts.env_overrides,
+                "episodes": self.episodes, **(extra or {})}
+
+    def save(self) -> Path:
+        buf = self.buffer if self.cfg.train.save_buffer else None
+        meta = self._meta({"buffer_saved": buf is not None})
+        path = ckpt.save_checkpoint(self.ckpt_root, "ckpt", self.env_steps, self.cfg, self.weights(), meta,
+                                    trainer_state=self._state(), buffer=buf)
+        self.last_ckpt = self.env_steps
+        return path
+
+    def _resume(self) -> None:
+        folder, cfg, _, meta = ckpt.load_checkpoint(self.out, prefer="latest")
+        if cfg != self.cfg:
+            raise ckpt.CheckpointError(f"{folder} was trained with a different config; resume with that config")
+        st = ckpt.load_trainer_state(folder)
+        self.agent.load_state_dict(st["agent"])
+        self.rng.bit_generator.state = st["np_rng"]
+        torch.set_rng_state(st["torch_rng"])
+        c = st["counters"]
+        self.env_steps, self.episodes, self.env_errors = c["env_steps"], c["episodes"], c["env_errors"]
+        self.last_eval, self.last_ckpt = c["last_eval"], c["last_ckpt"]
+        self.update_credit = float(st["update_credit"])
+        self.best = tuple(st["best"])
+        self.elapsed_before = float(st["elapsed"])
+        self.recent = [{"success": bool(s), "return": r, "goal_distance": d} for s, r, d in st["recent"]]
+        if (folder / "buffer.npz").exists():
+            self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"))
+        else:
+            print(f"note: {folder} has no replay buffer; resuming with an empty one")
+
+    # ------------------------------------------------------------------ loop
+    def run(self) -> dict:
+        cfg, a = self.cfg, self.cfg.algo
+        from torch.utils.tensorboard import SummaryWriter  # lazy: only training needs it
+
+        tb = SummaryWriter(str(self.out / "tb")) if self.opts.tensorboard else None
+        csv_path = self.out / "progress.csv"
+        new_csv = not csv_path.exists()
+        csv_f = open(csv_path, "a", newline="")
+        writer = csv.DictWriter(csv_f, fieldnames=CSV_FIELDS)
+        if new_csv:
+            writer.writeheader()
+        collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
+                                           self.opts.env_overrides, processes=self.opts.processes)
+        bar = None
+        if self.opts.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=self.total_steps, initial=self.env_steps, unit="step", dynamic_ncols=True)
+        self.t0 = time.time()
+        deadline = self.t0 + 60 * self.opts.max_minutes if self.opts.max_minutes else math.inf
+        acc: dict[str, list[float]] = {}
+        timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0}
+        last_log_t, last_log_step, updates_since = time.time(), self.env_steps, 0
+        try:
+            env_obs = collector.reset()
+            lobs = self._learner_obs(env_obs)
+            if self.buffer is None:  # num_object_points=0: keep the env's own point count
+                self.buffer = self._new_buffer(len(lobs[0]["valid"]))
+            handles = [self.buffer.add_obs(o) for o in lobs]
+            ep_ret = [0.0] * self.num_envs
+            while self.env_steps < self.total_steps and time.time() < deadline:
+                t = time.time()
+                mode = "random" if self.env_steps < a.initial_steps else "explore"
+                actions, extra = self.policy.act(lobs, mode, self.rng)
+                timers["t_act"] += time.time() - t
+                t = time.time()
+                results = collector.step(actions)
+                timers["t_env"] += time.time() - t
+                for i, res in enumerate(results):
+                    if res.error is not None:
+                        self.env_errors += 1
+                        (self.out / "env_errors.log").open("a").write(f"step {self.env_steps} env {i}:\n{res.error}\n")
+                        lobs[i] = self._learner_obs([res.reset_obs])[0]
+                        handles[i] = self.buffer.add_obs(lobs[i])
+                        ep_ret[i] = 0.0
+                        continue
+                    nxt = self._learner_obs([res.obs])[0]
+                    nh = self.buffer.add_obs(nxt)
+                    self.buffer.add(handles[i], int(extra["learner_point"][i]), actions[i]["motion"], res.reward,
+                                    res.terminated, nh)
+                    self.env_steps += 1
+                    ep_ret[i] += res.reward
+                    if res.terminated or res.truncated:
+                        self.episodes += 1
+                        self.recent = (self.recent + [{"success": bool(res.info.get("success", False)),
+                                                       "return": ep_ret[i],
+                                                       "goal_distance": float(res.info.get("goal_distance", np.nan))}])[-100:]
+                        ep_ret[i] = 0.0
+                        lobs[i] = self._learner_obs([res.reset_obs])[0]
+                        handles[i] = self.buffer.add_obs(lobs[i])
+                    else:
+                        lobs[i], handles[i] = nxt, nh
+                    if bar is not None:
+                        bar.update(1)
+                # updates: critic_updates_per_step per collected transition, once past the random phase
+                t = time.time()
+                if self.env_steps >= a.initial_steps and len(self.buffer) >= a.batch_size:
+                    self.update_credit += a.critic_updates_per_step * sum(r.error is None for r in results)
+                    while self.update_credit >= 1.0:
+                        self.update_credit -= 1.0
+                        m = self.agent.update(batch_to_tensors(self.buffer.sample(a.batch_size, self.rng), cfg, self.device))
+                        updates_since += 1
+                        for k, v in m.items():
+                            acc.setdefault(k, []).append(v)
+                timers["t_update"] += time.time() - t
+                # logging / eval / checkpoint
+                row = None
+                if self.env_steps - last_log_step >= cfg.train.log_every:
+                    now = time.time()
+                    sps = (self.env_steps - last_log_step) / max(now - last_log_t, 1e-9)
+                    row = self._row(acc, timers, sps, updates_since)
+                    last_log_t, last_log_step, acc, updates_since = now, self.env_steps, {}, 0
+                    timers = {k: 0.0 for k in timers}
+                    if bar is not None:
+                        bar.set_postfix(sps=f"{sps:.1f}", succ=f"{row['train_success']:.2f}", q=row["q_mean"])
+                if self.env_steps - self.last_eval >= cfg.train.eval_every and self.env_steps >= a.initial_steps:
+                    ev = self.evaluate(cfg.train.eval_episodes)
+                    row = row or self._row({}, None, float("nan"), 0)
+                    row["eval_success"], row["eval_final_distance"] = ev["success_rate"], ev["final_distance"]["mean"]
+                if row is not None:
+                    writer.writerow(row)
+                    csv_f.flush()
+                    if tb is not None:
+                        for k, v in row.items():
+                            if k != "step" and v != "" and v is not None:
+                                tb.add_scalar(k, float(v), self.env_steps)
+                if self.env_steps - self.last_ckpt >= cfg.train.checkpoint_every:
+                    self.save()
+            self.save()
+        finally:
+            if bar is not None:
+                bar.close()
+            collector.close()
+            if getattr(self, "_eval_collector", None) is not None:
+                self._eval_collector.close()
+            csv_f.close()
+            if tb is not None:
+                tb.close()
+        return {"env_steps": self.env_steps, "episodes": self.episodes, "best_eval_success": self.best[0],
+                "wall_s": self.elapsed_before + time.time() - self.t0, "env_errors": self.env_errors}
+
+    def _row(self, acc: dict, timers: dict | None, sps: float, updates: int) -> dict:
+        mean = lambda k: (float(np.mean(acc[k])) if acc.get(k) else "")  # noqa: E731
+        rec = self.recent
+        row = {"step": self.env_steps, "episodes": self.episodes,
+               "time_s": round(self.elapsed_before + time.time() - self.t0, 2), "steps_per_s": round(sps, 3),
+               "updates": updates,
+               "train_success": float(np.mean([r["success"] for r in rec])) if rec else 0.0,
+               "train_return": float(np.mean([r["return"] for r in rec])) if rec else "",
+               "train_final_distance": float(np.nanmean([r["goal_distance"] for r in rec])) if rec else "",
+               "eval_success": "", "eval_final_distance": "",
+               "q_mean": mean("q_mean"), "target_mean": mean("target_mean"), "critic_loss": mean("critic_loss"),
+               "actor_loss": mean("actor_loss"), "critic_grad_norm": mean("critic_grad_norm"),
+               "actor_grad_norm": mean("actor_grad_norm"), "env_errors": self.env_errors}
+        if timers:
+            row.update({k: round(v, 3) for k, v in timers.items()})
+        return row
+
+    def evaluate(self, episodes: int) -> dict:
+        """Greedy evaluation on separate envs; keeps the best weights as checkpoints/best-<step>."""
+        if getattr(self, "_eval_collector", None) is None:
+            self._eval_collector = self.collector_factory(
+                self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.opts.env_overrides,
+                processes=self.opts.processes)
+        eval_rng = np.random.default_rng(self.opts.seed + self.env_steps)
+        try:
+            summary = summarize(run_episodes(self.policy, self._eval_collector, self.cfg.obs, episodes, eval_rng))
+        except Exception:  # noqa: BLE001 - an evaluation failure must not kill training
+            (self.out / "env_errors.log").open("a").write(f"eval at {self.env_steps} failed:\n{traceback.format_exc()}\n")
+            self._eval_collector = None
+            return {"success_rate": float("nan"), "final_distance": {"mean": None}}
+        self.last_eval = self.env_steps
+        dist = summary["final_distance"]["mean"]
+        score = (summary["success_rate"], dist if dist is not None else float("inf"))
+        if score[0] > self.best[0] or (score[0] == self.best[0] and score[1] < self.best[1]):
+            self.best = score
+            ckpt.save_checkpoint(self.ckpt_root, "best", self.env_steps, self.cfg, self.weights(),
+                                 self._meta({"eval": summary}))
+        return summary
