@@ -26,7 +26,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    from hacman_drake.envs.pose_alignment import PoseAlignmentEnv, PoseAlignmentConfig
+    from hacman_drake.envs.episodes import random_placement
+    from hacman_drake.envs.pose_alignment import PoseAlignmentConfig, PoseAlignmentEnv
     from hacman_drake.objects.dataset import load_object_set
     from hacman_drake.perception.registration import pose_error, register
 
@@ -40,8 +41,8 @@ def main() -> None:
         poses = np.asarray(spec.stable_poses, float)
         rot, trans, flow_err, centre_err, secs = [], [], [], [], []
         for _ in range(args.trials):
-            XG = env._place(poses[rng.integers(len(poses))], env._random_xy(rng), rng.uniform(-np.pi, np.pi))
-            XO = env._place(poses[rng.integers(len(poses))], env._random_xy(rng), rng.uniform(-np.pi, np.pi))
+            XG = random_placement(poses, env.scenario.bin_bounds, env.config.placement_margin, rng)
+            XO = random_placement(poses, env.scenario.bin_bounds, env.config.placement_margin, rng)
             clouds = []
             for X in (XG, XO):
                 env.backend.reset(X, int(rng.integers(2**31)))

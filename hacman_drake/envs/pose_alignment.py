@@ -12,11 +12,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
-
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs.backend import Backend
+from hacman_drake.envs.episodes import sample_episode
 from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
 from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
 from hacman_drake.perception.point_cloud import PerceptionConfig
@@ -62,12 +60,6 @@ class PoseAlignmentConfig:
             raise ValueError(f"unknown engine {self.engine!r}; choose one of {ENGINES}")
 
 
-def pose7_to_matrix(pose7: np.ndarray) -> np.ndarray:
-    q = np.asarray(pose7[:4], float)
-    R = RotationMatrix(Quaternion(q / np.linalg.norm(q)))
-    return RigidTransform(R, np.asarray(pose7[4:7], float)).GetAsMatrix4()
-
-
 class PoseAlignmentEnv(gym.Env):
     """Observation: points, normals, flow (N,3); object_mask, valid (N,). Action: point index + motion."""
 
@@ -109,11 +101,12 @@ class PoseAlignmentEnv(gym.Env):
         if seed is None and self._pending_seed is not None:
             seed, self._pending_seed = self._pending_seed, None
         super().reset(seed=seed)
-        rng = self.np_random
-        self._spec = self._objects[int(rng.integers(len(self._objects)))] if len(self._objects) > 1 else self._objects[0]
+        cfg = self.config
+        episode = sample_episode(
+            self._objects, cfg.task, self.scenario.bin_bounds, cfg.placement_margin, cfg.planar_goal_range, self.np_random
+        )
+        self._spec, sampling_seed, X_WO0, self._X_WG = episode.spec, episode.sampling_seed, episode.X_WO0, episode.X_WG
         self.backend.load_object(self._spec)
-        sampling_seed = int(rng.integers(2**31))
-        X_WO0, self._X_WG = self._sample_initial_and_goal(np.asarray(self._spec.stable_poses, float), rng)
         self._goal_cloud = None
         if self.config.goal_source == "registration":
             self._goal_cloud = self._record_goal_cloud(X_WO0, sampling_seed)
@@ -227,33 +220,6 @@ class PoseAlignmentEnv(gym.Env):
     def _object_in_bin(self) -> bool:
         p = self.object_pose()[:3, 3]
         return self.scenario.bin_bounds.contains(p, margin=self.config.out_of_bin_margin) and p[2] > -0.01
-
-    def _place(self, pose7: np.ndarray, xy: np.ndarray, yaw: float) -> np.ndarray:
-        """A stable pose (resting on z = 0) moved to `xy` and turned by `yaw` about world z."""
-        X = pose7_to_matrix(pose7)
-        Rz = RotationMatrix(RollPitchYaw(0.0, 0.0, yaw)).matrix()
-        out = np.eye(4)
-        out[:3, :3] = Rz @ X[:3, :3]
-        out[:3, 3] = np.r_[xy, X[2, 3]]
-        return out
-
-    def _random_xy(self, rng: np.random.Generator) -> np.ndarray:
-        lo = np.asarray(self.scenario.bin_bounds.lower[:2]) + self.config.placement_margin
-        hi = np.asarray(self.scenario.bin_bounds.upper[:2]) - self.config.placement_margin
-        return rng.uniform(lo, hi)
-
-    def _sample_initial_and_goal(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        centre = np.zeros(2)
-        if self.config.task == "planar":
-            X0 = self._place(poses[0], centre, 0.0)
-            r = self.config.planar_goal_range
-            XG = self._place(poses[0], rng.uniform(-r, r, 2), 0.0)
-            return X0, XG
-        goal = self._place(poses[int(rng.integers(len(poses)))], self._random_xy(rng), rng.uniform(-np.pi, np.pi))
-        if self.config.task == "6d-fixed-init":
-            return self._place(poses[0], centre, 0.0), goal
-        start = self._place(poses[int(rng.integers(len(poses)))], self._random_xy(rng), rng.uniform(-np.pi, np.pi))
-        return start, goal
 
 
 def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> Backend:

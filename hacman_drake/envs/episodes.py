@@ -1,0 +1,67 @@
+"""Episode set-up shared by the gym env and `hacman-drake run`: which object, where it starts, the goal.
+
+One function draws everything from one generator in a fixed order, so the same seed gives the
+same episode whichever loop runs it.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+from hacman_drake.scenario import BinBounds
+
+
+@dc.dataclass
+class Episode:
+    spec: object  # objects.dataset.ObjectSpec
+    sampling_seed: int  # seeds the observer's point sampling
+    X_WO0: np.ndarray  # initial object pose (4x4)
+    X_WG: np.ndarray  # goal pose (4x4)
+
+
+def pose7_to_matrix(pose7: np.ndarray) -> np.ndarray:
+    q = np.asarray(pose7[:4], float)
+    R = RotationMatrix(Quaternion(q / np.linalg.norm(q)))
+    return RigidTransform(R, np.asarray(pose7[4:7], float)).GetAsMatrix4()
+
+
+def place(pose7: np.ndarray, xy: np.ndarray, yaw: float) -> np.ndarray:
+    """A stable pose (resting on z = 0) moved to `xy` and turned by `yaw` about world z."""
+    X = pose7_to_matrix(pose7)
+    out = np.eye(4)
+    out[:3, :3] = RotationMatrix(RollPitchYaw(0.0, 0.0, yaw)).matrix() @ X[:3, :3]
+    out[:3, 3] = np.r_[xy, X[2, 3]]
+    return out
+
+
+def random_xy(bounds: BinBounds, margin: float, rng: np.random.Generator) -> np.ndarray:
+    lo = np.asarray(bounds.lower[:2]) + margin
+    hi = np.asarray(bounds.upper[:2]) - margin
+    return rng.uniform(lo, hi)
+
+
+def random_placement(poses: np.ndarray, bounds: BinBounds, margin: float, rng: np.random.Generator) -> np.ndarray:
+    """A random stable pose at a random location and yaw in the bin (Appendix A.2)."""
+    return place(poses[int(rng.integers(len(poses)))], random_xy(bounds, margin, rng), rng.uniform(-np.pi, np.pi))
+
+
+def sample_episode(objects: list, task: str, bounds: BinBounds, placement_margin: float, planar_goal_range: float,
+                   rng: np.random.Generator) -> Episode:
+    """planar: fixed start at the bin centre, goal a planar translation; 6d-fixed-init: fixed start,
+    random stable goal; 6d: random stable start and goal."""
+    spec = objects[int(rng.integers(len(objects)))] if len(objects) > 1 else objects[0]
+    sampling_seed = int(rng.integers(2**31))
+    poses = np.asarray(spec.stable_poses, float)
+    centre = np.zeros(2)
+    if task == "planar":
+        X0 = place(poses[0], centre, 0.0)
+        XG = place(poses[0], rng.uniform(-planar_goal_range, planar_goal_range, 2), 0.0)
+        return Episode(spec, sampling_seed, X0, XG)
+    XG = random_placement(poses, bounds, placement_margin, rng)
+    if task == "6d-fixed-init":
+        return Episode(spec, sampling_seed, place(poses[0], centre, 0.0), XG)
+    return Episode(spec, sampling_seed, random_placement(poses, bounds, placement_margin, rng), XG)
