@@ -31,3 +31,13 @@ def scripted_push_action(obs: dict[str, np.ndarray], reach_overshoot: float = 0.
     best = int(idx[int(np.argmax(score))])
     scale = float(np.clip((dist - reach_overshoot) / push_span, 0.05, 1.0))
     return {"point": best, "motion": (d_hat * scale).astype(np.float32)}
+
+
+class ScriptedPolicy:
+    """The scripted push with the `decide` interface of learned policies (no critic map)."""
+
+    def decide(self, obs: dict[str, np.ndarray]) -> tuple[dict, dict | None]:
+        return scripted_push_action(obs), None
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> dict:
+        return scripted_push_action(obs)

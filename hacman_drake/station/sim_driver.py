@@ -56,16 +56,26 @@ def object_is_still(task: TaskDiagram, root: Context) -> bool:
 
 
 def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCommand, max_iterations: int = 1000) -> PrimitiveOutcome:
-    """Feed `command`, answer the executor's teleport requests, return when it is idle again."""
+    """Feed `command` on `primitive.command`, answer the executor's requests, return when it is idle."""
+    root = simulator.get_mutable_context()
+    ex = task.executor
+    period = ex.config.update_period
+    task.diagram.GetInputPort("primitive.command").FixValue(root, command)
+    simulator.AdvanceTo(root.get_time() + period * 1.0001)  # the executor latches the command
+    phase = ex.phase(ex.GetMyContextFromRoot(root))
+    if phase != Phase.PRECONTACT_REQUEST:
+        raise RuntimeError(f"executor did not take command {command.command_id} (phase {phase.name})")
+    return drive_until_idle(task, simulator, max_iterations, t_start=root.get_time() - period)
+
+
+def drive_until_idle(task: TaskDiagram, simulator: Simulator, max_iterations: int = 1000,
+                     t_start: float | None = None) -> PrimitiveOutcome:
+    """The executor holds a command in PRECONTACT_REQUEST: teleport, run it, answer HOME_REQUEST."""
     root = simulator.get_mutable_context()
     ex = task.executor
     ex_ctx = ex.GetMyMutableContextFromRoot(root)
     period = ex.config.update_period
-    t_start = root.get_time()
-    task.diagram.GetInputPort("primitive.command").FixValue(root, command)
-    simulator.AdvanceTo(t_start + period * 1.0001)  # the executor latches the command
-    if ex.phase(ex_ctx) != Phase.PRECONTACT_REQUEST:
-        raise RuntimeError(f"executor did not take command {command.command_id} (phase {ex.phase(ex_ctx).name})")
+    t_start = root.get_time() if t_start is None else t_start
     pre = ex.precontact_pose(ex_ctx)
     set_gripper(task, root, pre)
     if gripper_collides(task, root):
@@ -73,6 +83,7 @@ def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCom
         ex.acknowledge_precontact(ex_ctx, reached=False)
         return PrimitiveOutcome(False, "pre-contact pose in collision", root.get_time() - t_start)
     ex.acknowledge_precontact(ex_ctx, reached=True)
+    plant = task.station.plant
     for _ in range(max_iterations):
         phase = ex.phase(ex_ctx)
         if phase == Phase.IDLE:
@@ -89,9 +100,7 @@ def run_primitive(task: TaskDiagram, simulator: Simulator, command: PrimitiveCom
         if phase == Phase.SETTLE:  # check for rest every few control periods
             t_next = min(t_next, root.get_time() + 5 * period)
         simulator.AdvanceTo(t_next)
-        if not np.all(np.isfinite(root.get_continuous_state_vector().CopyToVector())) or not np.all(
-            np.isfinite(task.station.plant.GetPositions(task.station.plant.GetMyContextFromRoot(root)))
-        ):
+        if not np.all(np.isfinite(plant.GetPositions(plant.GetMyContextFromRoot(root)))):
             raise SimulationError("non-finite plant state during the primitive")
     else:
         raise RuntimeError("primitive did not finish: executor stuck")

@@ -1,0 +1,97 @@
+"""`hacman-drake run`: a policy closes the loop inside one Drake Simulator, episode after episode."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("run", help="run a policy as a Drake system in whole simulated episodes")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--checkpoint", help="checkpoint folder (default: the shipped single-cube checkpoint)")
+    src.add_argument("--policy", choices=["scripted"], help="use the scripted push instead of a checkpoint")
+    p.add_argument("--object", default="cube", help="object name or object-set name")
+    p.add_argument("--variant", default="single-planar", help="task variant (planar / 6D goals)")
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--max-steps", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0, help="episode i uses seed + i, as `hacman-drake eval`")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--out", default="run_out", help="folder for critic-map PNGs and results")
+    p.add_argument("--meshcat", action="store_true", help="show the scene and critic maps live in Meshcat")
+    p.set_defaults(func=run_command)
+
+
+def _policy(args):
+    from hacman_drake.policy.checkpoint_policy import GreedyCheckpointPolicy, find_default_checkpoint
+    from hacman_drake.policy.scripted import ScriptedPolicy
+
+    if args.policy == "scripted":
+        return "scripted", ScriptedPolicy()
+    path = args.checkpoint or find_default_checkpoint()
+    if path is None:
+        raise SystemExit("hacman-drake run: no --checkpoint given and no shipped checkpoint under models/checkpoints/")
+    if not Path(path).exists():
+        raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
+    return f"checkpoint {path}", GreedyCheckpointPolicy(path, device=args.device)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    import json
+
+    from hacman_drake.envs.episodes import sample_episode
+    from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS, PoseAlignmentConfig
+    from hacman_drake.learning.evaluate import wilson_interval
+    from hacman_drake.objects.dataset import load_object_set
+    from hacman_drake.policy.run_loop import PolicyRunner
+    from hacman_drake.scenario import load_scenario
+    from hacman_drake.viz.critic_map import plot_critic_map, show_critic_map
+
+    name, policy = _policy(args)
+    variant = dict(VARIANT_CONFIGS[args.variant])
+    variant["object_set"] = args.object
+    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps)
+    scenario = load_scenario(config.scenario_file)
+    objects = load_object_set(args.object)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        print(f"Meshcat: {meshcat.web_url()}")
+    runner = PolicyRunner(policy, config, scenario, meshcat=meshcat)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"run: {name}, object set {args.object}, variant {args.variant}, {args.episodes} episodes")
+    results = []
+    for i in range(args.episodes):
+        rng = np.random.default_rng(args.seed + i)
+        episode = sample_episode(objects, config.task, scenario.bin_bounds, config.placement_margin, config.planar_goal_range, rng)
+        res = runner.run_episode(episode, keep_frames=(i == 0))
+        results.append(res)
+        print(f"episode {i} (seed {args.seed + i}, {res.object_name}): steps {res.steps}, "
+              f"final goal distance {100 * res.goal_distance:.1f} cm, success {res.success}"
+              + (f" ({res.failure})" if res.failure else ""))
+        if i == 0:
+            for k, (cmap, obs) in enumerate(zip(res.critic_maps, res.observations)):
+                if cmap is not None:
+                    plot_critic_map(cmap, obs, out / f"critic_map_ep0_step{k}.png", f"episode 0, decision {k}")
+                    if meshcat is not None:
+                        show_critic_map(meshcat, cmap, obs)
+    k = sum(r.success for r in results)
+    lo, hi = wilson_interval(k, len(results))
+    summary = {
+        "policy": name, "object_set": args.object, "variant": args.variant, "episodes": len(results),
+        "success_rate": k / len(results), "ci95": [lo, hi],
+        "mean_final_goal_distance_m": float(np.nanmean([r.goal_distance for r in results])),
+        "episodes_detail": [{"seed": args.seed + i, "object": r.object_name, "steps": r.steps, "success": r.success,
+                             "goal_distance": r.goal_distance, "failure": r.failure} for i, r in enumerate(results)],
+    }
+    (out / "run_results.json").write_text(json.dumps(summary, indent=2))
+    print(f"success {k}/{len(results)} = {k / len(results):.2f} (95% CI {lo:.2f}-{hi:.2f}); "
+          f"mean final goal distance {100 * summary['mean_final_goal_distance_m']:.1f} cm; wrote {out}/run_results.json")
+    if args.meshcat:
+        input("press Enter to exit")
+    return 0

@@ -1,0 +1,71 @@
+"""HACManPolicy: a learned (or scripted) policy as a Drake LeafSystem that commands the executor.
+
+It decides only when the executor reports idle and has finished the policy's last command, so
+one decision = one primitive, exactly as one env step. The command and the critic map are
+abstract state, so the executor and viewers read them without re-running the network.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+
+from hacman_drake.control.primitive import PrimitiveCommand
+from hacman_drake.envs.spaces import InvalidActionError, validate_action
+
+
+class HACManPolicy(LeafSystem):
+    """Inputs: `observation` (dict with flow), `executor.status` (5). Outputs: `command`
+    (PrimitiveCommand or None), `critic_map` (dict or None), `decisions` (count).
+
+    `policy` is any object with `decide(obs) -> (action, critic_map | None)`, e.g.
+    GreedyCheckpointPolicy or ScriptedPolicy. It makes at most `budget` decisions (state, set
+    per episode), so a runner can let the object settle before the first one.
+    """
+
+    def __init__(self, policy, period: float = 0.01, budget: int = 10**9):
+        super().__init__()
+        self._policy = policy
+        self.DeclareAbstractInputPort("observation", AbstractValue.Make(dict()))
+        self.DeclareVectorInputPort("executor.status", 5)
+        self._command = self.DeclareAbstractState(AbstractValue.Make(None))
+        self._critic = self.DeclareAbstractState(AbstractValue.Make(None))
+        self._count = self.DeclareDiscreteState([0.0, float(budget)])  # decisions made, budget
+        self.DeclareStateOutputPort("command", self._command)
+        self.DeclareStateOutputPort("critic_map", self._critic)
+        self.DeclareStateOutputPort("decisions", self._count)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._decide)
+
+    def reset(self, context: Context, budget: int = 0) -> None:
+        """Start a new episode: no command pending, no decisions made, `budget` allowed."""
+        context.get_mutable_abstract_state(self._command).set_value(None)
+        context.get_mutable_abstract_state(self._critic).set_value(None)
+        context.get_mutable_discrete_state(self._count).SetFromVector([0.0, float(budget)])
+
+    def set_budget(self, context: Context, budget: int) -> None:
+        context.get_mutable_discrete_state(self._count).SetAtIndex(1, float(budget))
+
+    def _decide(self, context: Context, state: State) -> None:
+        status = self.get_input_port(1).Eval(context)
+        idle, last_done = status[1] > 0.5, int(status[3])
+        pending = context.get_abstract_state(self._command).get_value()
+        count, budget = (int(v) for v in context.get_discrete_state(self._count).value())
+        if not idle or (pending is not None and last_done != pending.command_id):
+            return  # executor busy, or has not yet taken our last command
+        if count >= budget:
+            return
+        obs = self.get_input_port(0).Eval(context)
+        if not np.any((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)):
+            return  # nothing to touch: hold (the episode runner reports the failure)
+        action, critic_map = self._policy.decide(obs)
+        try:
+            idx, motion = validate_action(action, obs)
+        except InvalidActionError as err:  # a policy bug must never become a gripper motion
+            raise RuntimeError(f"policy produced an invalid action: {err}") from err
+        cmd = PrimitiveCommand(count + 1, obs["points"][idx].astype(float), obs["normals"][idx].astype(float), motion)
+        state.get_mutable_abstract_state(self._command).set_value(cmd)
+        if critic_map is not None:  # keep what the decision saw, for pictures and logs
+            critic_map = {**critic_map, "observation": obs}
+        state.get_mutable_abstract_state(self._critic).set_value(critic_map)
+        state.get_mutable_discrete_state(self._count).SetFromVector([count + 1.0, float(budget)])

@@ -1,0 +1,68 @@
+"""The paper's Figure 6 view: object points coloured by Q, the chosen point, its push, the goal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ACTION_SPAN_M = 0.06  # 3 repeats x 2 cm at |a| = 1
+
+
+def _object_view(critic_map: dict, obs: dict):
+    obj = critic_map["object_mask"] > 0.5
+    P, Q, M = critic_map["points"][obj], critic_map["q"][obj], critic_map["motion"][obj]
+    chosen = obs["points"][critic_map["chosen"]]
+    k = int(np.argmin(np.linalg.norm(critic_map["points"] - chosen, axis=1)))
+    motion = critic_map["motion"][k]
+    m = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
+    goal = obs["points"][m] + obs["flow"][m]
+    return P, Q, M, chosen, motion, goal
+
+
+def plot_critic_map(critic_map: dict, obs: dict, path: str | Path, title: str = "") -> Path:
+    P, Q, _, chosen, motion, goal = _object_view(critic_map, obs)
+    fig = plt.figure(figsize=(11, 5))
+    for k, (elev, azim) in enumerate(((30, -60), (88, -90))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=Q, cmap="viridis", s=8)
+        ax.scatter(goal[:, 0], goal[:, 1], goal[:, 2], c="tab:green", s=2, alpha=0.3, label="goal")
+        ax.scatter(*chosen, c="red", s=80, marker="*", label="chosen contact")
+        d = ACTION_SPAN_M * motion
+        ax.quiver(*chosen, *d, color="red", linewidth=2, arrow_length_ratio=0.2, label="push")
+        ax.view_init(elev=elev, azim=azim)
+        ax.set_box_aspect((1, 1, 0.5))
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        if k == 0:
+            ax.legend(loc="upper left", fontsize=8)
+            fig.colorbar(sc, ax=ax, shrink=0.6, label="Q (critic map)")
+    fig.suptitle(title or "critic map")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def show_critic_map(meshcat, critic_map: dict, obs: dict, prefix: str = "critic_map") -> None:
+    """The same picture in Meshcat: Q-coloured points, the push as a red line, the goal in green."""
+    from pydrake.geometry import Rgba
+    from pydrake.perception import BaseField, Fields, PointCloud
+
+    P, Q, _, chosen, motion, goal = _object_view(critic_map, obs)
+    span = np.ptp(Q) if np.ptp(Q) > 0 else 1.0
+    rgb = (plt.get_cmap("viridis")((Q - Q.min()) / span)[:, :3] * 255).astype(np.uint8)
+    cloud = PointCloud(len(P), Fields(BaseField.kXYZs | BaseField.kRGBs))
+    cloud.mutable_xyzs()[:] = P.T
+    cloud.mutable_rgbs()[:] = rgb.T
+    meshcat.SetObject(f"{prefix}/q", cloud, point_size=0.006)
+    goal_cloud = PointCloud(len(goal))
+    goal_cloud.mutable_xyzs()[:] = goal.T
+    meshcat.SetObject(f"{prefix}/goal", goal_cloud, point_size=0.004, rgba=Rgba(0.2, 0.8, 0.2, 0.6))
+    meshcat.SetLine(f"{prefix}/push", np.c_[chosen, chosen + ACTION_SPAN_M * motion], 4.0, Rgba(1, 0, 0, 1))
