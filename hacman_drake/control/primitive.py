@@ -25,6 +25,8 @@ class Phase(enum.IntEnum):
     RETREAT = 4
     HOME_REQUEST = 5  # waiting for the driver to put the gripper home
     SETTLE = 6
+    TRANSIT_IN = 7  # "move" mode: up-and-over from home to the pre-contact pose
+    TRANSIT_OUT = 8  # "move" mode: up-and-over from the retreat back home
 
 
 @dc.dataclass
@@ -47,6 +49,11 @@ class PrimitiveConfig:
     # `align_yaw`, the hand turns about z so the fingers' narrow (2 cm) side faces the contact
     # normal; otherwise the 4 cm side could not fit at 2 cm pre-contact offset.
     align_yaw: bool = True
+    # "teleport": the pre-contact and home moves are requests a driver answers (simulation sets
+    # the pose directly, as the paper). "move": the executor itself travels there through free
+    # space (up to the home height, over, down), as a real arm must; no driver needed.
+    precontact_mode: str = "teleport"
+    transit_duration: float = 2.0
 
     @property
     def max_duration(self) -> float:
@@ -63,14 +70,15 @@ class PrimitiveCommand:
     motion: np.ndarray
 
 
-# layout of the `plan` discrete group
+# layout of the `plan` discrete group; segments interpolate 6-D poses (x y z roll pitch yaw)
 _PHASE, _T0, _T1, _CMD, _EXEC, _PUSH = range(6)
-_START = slice(6, 9)
-_END = slice(9, 12)
-_CONTACT = slice(12, 15)
-_NORMAL = slice(15, 18)
-_MOTION = slice(18, 21)
-_PLAN_SIZE = 21
+_START = slice(6, 12)
+_END = slice(12, 18)
+_CONTACT = slice(18, 21)
+_NORMAL = slice(21, 24)
+_MOTION = slice(24, 27)
+_LEG = 27
+_PLAN_SIZE = 28
 
 
 class PrimitiveExecutor(LeafSystem):
@@ -89,7 +97,7 @@ class PrimitiveExecutor(LeafSystem):
         self._desired = self.DeclareDiscreteState(np.r_[self._home, np.zeros(6)])
         plan = np.zeros(_PLAN_SIZE)
         plan[_CMD] = -1
-        plan[_START] = plan[_END] = self._home[:3]
+        plan[_START] = plan[_END] = self._home
         self._plan = self.DeclareDiscreteState(plan)
         self.DeclareStateOutputPort("desired_state", self._desired)
         self.DeclareVectorOutputPort("status", BasicVector(5), self._calc_status)
@@ -134,7 +142,7 @@ class PrimitiveExecutor(LeafSystem):
         plan[_EXEC] = 1.0
         pre = self.precontact_pose(context)
         self._hold(context, pre)
-        self._segment(plan, Phase.APPROACH, t, self._config.approach_duration, pre[:3], plan[_CONTACT])
+        self._approach(plan, t)
 
     def acknowledge_home(self, context: Context) -> None:
         plan = context.get_mutable_discrete_state(self._plan).get_mutable_value()
@@ -158,10 +166,24 @@ class PrimitiveExecutor(LeafSystem):
         plan[_T0] = t
         plan[_T1] = t + duration
 
-    def _segment(self, plan, phase, t, duration, start, end) -> None:
+    def _segment(self, plan, phase, t, duration, start6, end6) -> None:
         self._enter(plan, phase, t, duration)
-        plan[_START] = start
-        plan[_END] = end
+        plan[_START] = start6
+        plan[_END] = end6
+
+    def _at(self, plan: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Pose at position p with the primitive's tool orientation."""
+        return np.r_[p, self._tool_rpy(plan)]
+
+    def _approach(self, plan: np.ndarray, t: float) -> None:
+        pre = np.r_[plan[_CONTACT] + self._config.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
+        self._segment(plan, Phase.APPROACH, t, self._config.approach_duration, pre, self._at(plan, plan[_CONTACT]))
+
+    def _transit(self, plan: np.ndarray, phase: Phase, t: float, start6: np.ndarray, goal6: np.ndarray) -> None:
+        """Leg 0: from start to above the goal at home height; leg 1 (in _advance): down to the goal."""
+        over = np.r_[goal6[:2], self._home[2], goal6[3:]] if phase == Phase.TRANSIT_IN else np.r_[start6[:2], self._home[2], start6[3:]]
+        plan[_LEG] = 0
+        self._segment(plan, phase, t, 0.5 * self._config.transit_duration, start6, over)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         cfg = self._config
@@ -179,32 +201,50 @@ class PrimitiveExecutor(LeafSystem):
                 plan[_MOTION] = np.clip(cmd.motion, -1.0, 1.0)
                 plan[_EXEC] = 0.0
                 plan[_PUSH] = 0
-                self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
+                if cfg.precontact_mode == "move":
+                    plan[_EXEC] = 1.0
+                    pre = np.r_[plan[_CONTACT] + cfg.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
+                    self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), pre)
+                else:
+                    self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
             return
         if phase in (Phase.PRECONTACT_REQUEST, Phase.HOME_REQUEST):
             return  # the driver moves us on
         if t + 1e-9 >= plan[_T1]:
             self._advance(plan, phase, t)
             phase = Phase(int(plan[_PHASE]))
-        if phase in (Phase.APPROACH, Phase.PUSH, Phase.RETREAT):
+        if phase in (Phase.APPROACH, Phase.PUSH, Phase.RETREAT, Phase.TRANSIT_IN, Phase.TRANSIT_OUT):
             duration = max(plan[_T1] - plan[_T0], 1e-9)
             s = np.clip((t + cfg.update_period - plan[_T0]) / duration, 0.0, 1.0)
-            velocity = (plan[_END] - plan[_START]) / duration if s < 1.0 else np.zeros(3)
-            desired[:] = np.r_[plan[_START] + s * (plan[_END] - plan[_START]), self._tool_rpy(plan), velocity, np.zeros(3)]
+            velocity = (plan[_END] - plan[_START]) / duration if s < 1.0 else np.zeros(6)
+            desired[:] = np.r_[plan[_START] + s * (plan[_END] - plan[_START]), velocity]
 
     def _advance(self, plan: np.ndarray, phase: Phase, t: float) -> None:
         cfg = self._config
         delta = cfg.action_scale * plan[_MOTION]
-        if phase == Phase.APPROACH or (phase == Phase.PUSH and plan[_PUSH] < cfg.action_repeat):
+        if phase in (Phase.TRANSIT_IN, Phase.TRANSIT_OUT) and plan[_LEG] == 0:
+            plan[_LEG] = 1
+            goal = plan[_END].copy()
+            end6 = (np.r_[plan[_CONTACT] + cfg.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
+                    if phase == Phase.TRANSIT_IN else self._home)
+            self._segment(plan, phase, t, 0.5 * cfg.transit_duration, goal, end6)
+        elif phase == Phase.TRANSIT_IN:
+            self._approach(plan, t)
+        elif phase == Phase.TRANSIT_OUT:
+            self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
+        elif phase == Phase.APPROACH or (phase == Phase.PUSH and plan[_PUSH] < cfg.action_repeat):
             k = int(plan[_PUSH])
             start = plan[_CONTACT] + k * delta
             plan[_PUSH] = k + 1
-            self._segment(plan, Phase.PUSH, t, cfg.push_duration, start, start + delta)
+            self._segment(plan, Phase.PUSH, t, cfg.push_duration, self._at(plan, start), self._at(plan, start + delta))
         elif phase == Phase.PUSH:
             end = plan[_END]
-            up = end + cfg.retreat_distance * (0.5 * plan[_NORMAL] + np.array([0.0, 0.0, 1.0]))
-            self._segment(plan, Phase.RETREAT, t, cfg.retreat_duration, end, up)
+            up = end[:3] + cfg.retreat_distance * (0.5 * plan[_NORMAL] + np.array([0.0, 0.0, 1.0]))
+            self._segment(plan, Phase.RETREAT, t, cfg.retreat_duration, end, self._at(plan, up))
         elif phase == Phase.RETREAT:
-            self._enter(plan, Phase.HOME_REQUEST, t, 0.0)
+            if cfg.precontact_mode == "move":
+                self._transit(plan, Phase.TRANSIT_OUT, t, plan[_END].copy(), self._home)
+            else:
+                self._enter(plan, Phase.HOME_REQUEST, t, 0.0)
         elif phase == Phase.SETTLE:
             self._enter(plan, Phase.IDLE, t, 0.0)

@@ -41,3 +41,32 @@ def test_precontact_in_collision_is_not_executed(task_sim):
     assert np.linalg.norm(task_sim.object_pose().translation() - x0) < 1e-3
     q = task_sim.plant.GetPositions(task_sim.plant_context, task_sim.task.station.gripper)
     np.testing.assert_allclose(q, task_sim.task.station.scenario.gripper_home, atol=1e-9)
+
+
+def test_move_mode_travels_through_free_space_without_a_driver():
+    """Hardware-style primitive: no teleports, the executor moves up, over and down by itself."""
+    from pydrake.math import RigidTransform
+    from pydrake.systems.analysis import Simulator
+
+    from hacman_drake.control.primitive import PrimitiveConfig
+    from hacman_drake.scenario import Scenario
+    from hacman_drake.station.sim_driver import set_gripper
+    from hacman_drake.station.task import MakeTaskDiagram
+
+    cfg = PrimitiveConfig(precontact_mode="move", transit_duration=1.5)
+    task = MakeTaskDiagram(Scenario(), primitive=cfg)
+    sim = Simulator(task.diagram)
+    root = sim.get_mutable_context()
+    plant = task.station.plant
+    pc = plant.GetMyMutableContextFromRoot(root)
+    plant.SetFreeBodyPose(pc, task.station.object_body, RigidTransform([0.0, 0.0, 0.03]))
+    set_gripper(task, root, np.asarray(task.station.scenario.gripper_home))
+    cmd = PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+    task.diagram.GetInputPort("primitive.command").FixValue(root, cmd)
+    sim.AdvanceTo(cfg.max_duration + 2 * cfg.transit_duration + 0.2)
+    ex_ctx = task.executor.GetMyContextFromRoot(root)
+    assert task.executor.phase(ex_ctx) == Phase.IDLE
+    dx = plant.GetFreeBodyPose(pc, task.station.object_body).translation()[0]
+    assert 0.04 < dx < 0.08, dx
+    q = plant.GetPositions(pc, task.station.gripper)
+    assert np.linalg.norm(q[:3] - np.asarray(task.station.scenario.gripper_home[:3])) < 0.02
