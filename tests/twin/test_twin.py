@@ -1,0 +1,229 @@
+"""The MuJoCo twin against the Drake station: model, physics and observations agree.
+
+Both engines are driven through their backends (the env's engine layer) with the same object
+SDF, initial pose and commands; the tolerances are what the twin is expected to hold.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
+from hacman_drake.envs.drake_backend import DrakeBackend
+from hacman_drake.objects.dataset import load_object_set
+from hacman_drake.perception.point_cloud import PerceptionConfig
+from hacman_drake.scenario import Scenario
+from hacman_drake.twin.backend import MujocoBackend
+from hacman_drake.twin.mjcf import combined_friction, emit_mjcf
+from hacman_drake.twin.scene import rpy_to_matrix, scene_from_scenario, to_sdf
+
+CUBE_HALF = 0.03
+
+
+def _pose(xyz, rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+    X = np.eye(4)
+    X[:3, :3] = rpy_to_matrix(np.asarray(rpy, float))
+    X[:3, 3] = xyz
+    return X
+
+
+def _angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1.0) / 2.0, -1.0, 1.0))))
+
+
+@pytest.fixture(scope="module")
+def cube():
+    return load_object_set("single-cube")[0]
+
+
+@pytest.fixture(scope="module")
+def engines(cube):
+    sc = Scenario()
+    out = {}
+    for name, cls in (("drake", DrakeBackend), ("mujoco", MujocoBackend)):
+        b = cls(sc, PerceptionConfig(), PrimitiveConfig(), 0.25)
+        b.load_object(cube)
+        out[name] = b
+    return out
+
+
+def _advance(backend, t: float) -> None:
+    if isinstance(backend, DrakeBackend):
+        backend.simulator.AdvanceTo(t)
+    else:
+        backend.world.advance_to(t)
+
+
+# -- the model -------------------------------------------------------------------------------------
+def test_mjcf_carries_the_sdf_masses_inertias_and_joints():
+    scene = scene_from_scenario(Scenario())
+    m = mujoco.MjModel.from_xml_string(emit_mjcf(scene))
+    hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "gripper/hand")
+    obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object/base_link")
+    assert m.body_mass[hand] == pytest.approx(0.73)
+    np.testing.assert_allclose(m.body_ipos[hand], [0, 0, 0.075])
+    assert sorted(m.body_inertia[hand]) == pytest.approx(sorted([0.0032, 0.00095, 0.0027]))
+    assert m.body_mass[obj] == pytest.approx(0.108)
+    np.testing.assert_allclose(m.body_inertia[obj], 6.48e-5)
+    types = [int(m.jnt_type[j]) for j in range(6)]
+    assert types == [mujoco.mjtJoint.mjJNT_SLIDE] * 3 + [mujoco.mjtJoint.mjJNT_HINGE] * 3
+    np.testing.assert_allclose(m.jnt_axis[:6], np.vstack([np.eye(3), np.eye(3)]))
+    assert m.nu == 6 and m.nq == 13
+    fingers = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "gripper/fingers")
+    np.testing.assert_allclose(m.geom_size[fingers], [0.01, 0.02, 0.027])
+    np.testing.assert_allclose(m.geom_pos[fingers], [0, 0, 0.027])
+
+
+def test_pairs_carry_drakes_combined_friction():
+    m = mujoco.MjModel.from_xml_string(emit_mjcf(scene_from_scenario(Scenario())))
+    name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g))  # noqa: E731
+    pairs = {frozenset((name(a), name(b))): f[0] for a, b, f in zip(m.pair_geom1, m.pair_geom2, m.pair_friction)}
+    assert pairs[frozenset(("object/collision", "table/collision"))] == pytest.approx(0.5)
+    assert pairs[frozenset(("object/collision", "bin/wall_px"))] == pytest.approx(combined_friction(0.5, 0.3))
+    assert pairs[frozenset(("object/collision", "gripper/fingers"))] == pytest.approx(combined_friction(0.5, 0.6))
+    assert combined_friction(0.5, 0.3) == pytest.approx(0.375)
+
+
+def test_scene_writes_sdf_that_drake_loads_the_same():
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    scene = scene_from_scenario(Scenario())
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModelsFromString(to_sdf(scene.gripper), "sdf")
+    plant.Finalize()
+    hand = plant.GetBodyByName("hand")
+    assert hand.default_mass() == pytest.approx(0.73)
+    np.testing.assert_allclose(hand.default_com(), [0, 0, 0.075])
+    assert plant.num_positions() == 6 and plant.num_actuators() == 6
+
+
+# -- physics ---------------------------------------------------------------------------------------
+def _rest_poses(backends: dict, X0: np.ndarray, t_end: float = 1.5) -> dict:
+    rest = {}
+    for name, b in backends.items():
+        b.reset(X0, 0)
+        _advance(b, t_end)
+        rest[name] = b.object_pose()
+    return rest
+
+
+def test_flat_dropped_cube_rests_at_the_same_pose(engines):
+    rest = _rest_poses(engines, _pose((0.02, -0.01, 0.05), (0.0, 0.0, 0.3)))  # 2 cm fall, yawed
+    d, m = rest["drake"], rest["mujoco"]
+    assert abs(m[2, 3] - CUBE_HALF) < 1e-3 and abs(d[2, 3] - CUBE_HALF) < 1e-3
+    assert np.linalg.norm(d[:3, 3] - m[:3, 3]) < 1e-3
+    assert _angle_deg(d[:3, :3], m[:3, :3]) < 0.5
+
+
+@pytest.fixture(scope="module")
+def engines_2ms(cube, engines):
+    # Tilted drops need Drake at 2 ms: at the station's 10 ms step an edge landing is chaotic
+    # (1e-9 m of initial offset moves the rest pose by mm) and the cube can rattle for seconds.
+    sc = Scenario()
+    sc.plant_config.time_step = 0.002
+    drake = DrakeBackend(sc, PerceptionConfig(), PrimitiveConfig(), 0.25)
+    drake.load_object(cube)
+    return {"drake": drake, "mujoco": engines["mujoco"]}
+
+
+@pytest.mark.parametrize("rpy, z", [((0.2, 0.0, 0.0), 0.06), ((0.1, 0.05, 0.3), 0.045), ((0.15, 0.1, 0.0), 0.05)])
+def test_tilted_dropped_cube_rests_on_the_same_face_nearby(engines_2ms, rpy, z):
+    rest = _rest_poses(engines_2ms, _pose((0.01, 0.0, z), rpy))
+    d, m = rest["drake"], rest["mujoco"]
+    for X in (d, m):  # flat on a face
+        assert abs(X[2, 3] - CUBE_HALF) < 1e-3 and X[2, 2] > np.cos(np.radians(0.5))
+    assert np.linalg.norm(d[:3, 3] - m[:3, 3]) < 3e-3
+    # The yaw an edge landing leaves differs by up to ~6 degrees (torsion on a line contact).
+    assert _angle_deg(d[:3, :3], m[:3, :3]) < 8.0
+
+
+def test_straight_push_moves_the_cube_the_same(engines):
+    moved = {}
+    for name, b in engines.items():
+        b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+        x0 = b.object_pose()[:3, 3]
+        out = b.execute(PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])))
+        assert out.executed
+        moved[name] = b.object_pose()[:3, 3] - x0
+    assert 0.05 < moved["drake"][0] < 0.08
+    assert abs(moved["mujoco"][0] - moved["drake"][0]) < 5e-3, moved
+    assert abs(moved["mujoco"][1]) < 2e-3 and abs(moved["mujoco"][2]) < 1e-3
+
+
+def test_precontact_in_collision_is_skipped_in_the_twin(engines):
+    b = engines["mujoco"]
+    b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+    x0 = b.object_pose()[:3, 3]
+    out = b.execute(PrimitiveCommand(2, np.zeros(3), np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0])))
+    assert not out.executed and "collision" in out.reason
+    np.testing.assert_allclose(b.object_pose()[:3, 3], x0, atol=1e-6)
+    np.testing.assert_allclose(b.world.gripper_q(), Scenario().gripper_home, atol=1e-12)
+
+
+def test_gripper_holds_home_under_gravity(engines):
+    b = engines["mujoco"]
+    b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+    _advance(b, 1.0)
+    np.testing.assert_allclose(b.world.gripper_q(), Scenario().gripper_home, atol=1e-4)
+
+
+# -- observations ----------------------------------------------------------------------------------
+def _drake_cloud(b: DrakeBackend):
+    obs = b.task_diagram.observer
+    return obs.GetOutputPort("segmented_cloud").Eval(obs.GetMyContextFromRoot(b.simulator.get_context()))
+
+
+def test_object_clouds_agree_within_a_voxel(engines):
+    X = _pose((0.05, -0.03, CUBE_HALF), (0.0, 0.0, 0.4))
+    for b in engines.values():
+        b.reset(X, 0)
+        b.set_object_pose(X)
+    d = _drake_cloud(engines["drake"]).object_points_m3
+    m = engines["mujoco"].segmented_cloud().object_points_m3
+    voxel = PerceptionConfig().object_voxel
+    assert abs(len(d) - len(m)) < 0.1 * len(d)
+    assert np.linalg.norm(d.mean(0) - m.mean(0)) < voxel
+    np.testing.assert_allclose(d.min(0), m.min(0), atol=voxel)
+    np.testing.assert_allclose(d.max(0), m.max(0), atol=voxel)
+    to_m, _ = cKDTree(m).query(d)
+    to_d, _ = cKDTree(d).query(m)
+    assert 0.5 * (to_m.mean() + to_d.mean()) < voxel
+
+
+def test_strided_casting_gives_the_full_image_cloud(engines):
+    b = engines["mujoco"]
+    b.reset(_pose((-0.04, 0.06, CUBE_HALF), (0.0, 0.0, 1.0)), 0)
+    fast, full = b.segmented_cloud(b.frames()), b.segmented_cloud(b.frames(full=True))
+    np.testing.assert_array_equal(fast.object_points_m3, full.object_points_m3)
+    np.testing.assert_array_equal(fast.background_points_m3, full.background_points_m3)
+
+
+def test_mujoco_env_passes_gymnasium_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    from hacman_drake.envs import make_env
+
+    env = make_env("single-planar", seed=0, engine="mujoco")
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    assert obs["points"].shape == (800, 3) and (obs["object_mask"] > 0.5).sum() > 50
+    env.close()
+
+
+def test_mujoco_env_same_seed_same_episode():
+    from hacman_drake.envs import make_env
+
+    env = make_env("single-planar", seed=0, engine="mujoco")
+    runs = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=11)
+        idx = int(np.flatnonzero(obs["object_mask"] > 0.5)[5])
+        obs2, r, *_ = env.step({"point": idx, "motion": np.array([0.3, -0.5, 0.0], np.float32)})
+        runs.append((obs["points"], obs2["points"], r))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    assert runs[0][2] == runs[1][2]
