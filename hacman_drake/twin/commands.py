@@ -1,0 +1,55 @@
+"""`hacman-drake crosscheck`: the same episodes in Drake and the MuJoCo twin, open and closed loop."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from pathlib import Path
+
+from hacman_drake import MODELS_DIR
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "crosscheck",
+        help="run the same episodes in Drake and the MuJoCo twin; report divergence and success",
+        description=__doc__,
+    )
+    who = p.add_mutually_exclusive_group()
+    who.add_argument("--checkpoint", type=str, default=None, help="greedy policy from a HACMan checkpoint folder")
+    who.add_argument("--policy", choices=["scripted"], default=None, help="the scripted push policy (default)")
+    p.add_argument("--object-set", default="single-cube")
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--variant", default="single-planar")
+    p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
+    p.add_argument("--out", type=Path, default=MODELS_DIR / "crosscheck")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from hacman_drake.twin.crosscheck import CrosscheckConfig, run_crosscheck, write_report
+
+    config = CrosscheckConfig(
+        variant=args.variant,
+        object_set=args.object_set,
+        episodes=args.episodes,
+        seed=args.seed,
+        policy="checkpoint" if args.checkpoint else "scripted",
+        checkpoint=args.checkpoint,
+    )
+    if config.episodes < 1:
+        print("crosscheck: --episodes must be at least 1", file=sys.stderr)
+        return 2
+    try:
+        result = run_crosscheck(config)
+    except (RuntimeError, ValueError, KeyError, FileNotFoundError) as err:
+        print(f"crosscheck: {err}", file=sys.stderr)
+        return 1
+    command = "hacman-drake " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["crosscheck"] else "hacman-drake crosscheck"
+    paths = write_report(result, args.out, command)
+    print(paths["md"].read_text())
+    print(f"wrote {', '.join(str(p) for p in paths.values())}")
+    return 0

@@ -1,0 +1,356 @@
+"""The sim-to-sim cross-check: the same episodes in Drake and in the MuJoCo twin.
+
+For each episode seed both envs draw the same object, initial pose and goal (the env's own
+sampler, same seed). Then:
+
+* closed loop: the policy acts on each engine's own observations; success and final goal
+  distance per engine, with 95% intervals (Wilson for rates, Student t for means);
+* open loop: one engine's recorded actions are replayed in the other, in two ways: the
+  *command* (contact point, normal and motion actually executed, straight to the backend), and
+  the *action* (point index + motion, through the env, so the index picks a point of the
+  replaying engine's own cloud). After each step the object poses are compared: translation
+  (cm) and rotation (deg) divergence from the recording engine.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses as dc
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from hacman_drake.control.primitive import PrimitiveCommand
+
+ENGINES = ("drake", "mujoco")
+Policy = Callable[[dict], dict]
+
+
+@dc.dataclass
+class CrosscheckConfig:
+    variant: str = "single-planar"
+    object_set: str = "single-cube"
+    episodes: int = 20
+    seed: int = 0
+    policy: str = "scripted"  # scripted | checkpoint
+    checkpoint: str | None = None
+
+
+@dc.dataclass
+class Step:
+    point: int
+    motion: np.ndarray
+    contact: np.ndarray
+    normal: np.ndarray
+    executed: bool
+    X_WO: np.ndarray
+    goal_distance: float
+
+
+@dc.dataclass
+class Episode:
+    engine: str
+    seed: int
+    object_name: str
+    X_WO0: np.ndarray
+    X_WG: np.ndarray
+    steps: list[Step]
+    success: bool
+    final_goal_distance: float
+    failure: str
+
+
+@dc.dataclass
+class ReplayStep:
+    episode_seed: int
+    source: str  # engine that recorded the actions
+    mode: str  # command | action
+    step: int
+    translation_cm: float
+    rotation_deg: float
+    executed_source: bool
+    executed_replay: bool
+    substituted: bool  # action mode: the index was not an object point in the replaying cloud
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial rate (sane at 0 and n, unlike the normal one)."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_interval(x: np.ndarray) -> tuple[float, float, float]:
+    """Mean and its 95% Student-t interval."""
+    from scipy.stats import t as student_t
+
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return (float("nan"),) * 3
+    m = float(x.mean())
+    if len(x) < 2:
+        return (m, float("nan"), float("nan"))
+    h = float(student_t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    return (m, m - h, m + h)
+
+
+def pose_divergence(Xa: np.ndarray, Xb: np.ndarray) -> tuple[float, float]:
+    """(translation in cm, rotation angle in degrees) between two 4x4 poses."""
+    dt = float(np.linalg.norm(Xa[:3, 3] - Xb[:3, 3])) * 100.0
+    c = (np.trace(Xa[:3, :3].T @ Xb[:3, :3]) - 1.0) / 2.0
+    return dt, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def make_policy(config: CrosscheckConfig) -> Policy:
+    if config.policy == "scripted":
+        from hacman_drake.policy.scripted import scripted_push_action
+
+        return scripted_push_action
+    if config.policy == "checkpoint":
+        if not config.checkpoint:
+            raise ValueError("--policy checkpoint needs --checkpoint PATH")
+        try:
+            from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+        except ImportError as err:
+            raise RuntimeError(f"checkpoint policies are not available in this build: {err}") from err
+        return load_greedy_policy(config.checkpoint)
+    raise ValueError(f"unknown policy {config.policy!r}; choose scripted or checkpoint")
+
+
+def make_envs(config: CrosscheckConfig) -> dict:
+    from hacman_drake.envs import make_env
+
+    return {e: make_env(config.variant, seed=config.seed, engine=e, object_set=config.object_set) for e in ENGINES}
+
+
+def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
+    obs, info = env.reset(seed=seed)
+    e = env.unwrapped
+    X0, XG = e.object_pose(), e.goal_pose
+    steps: list[Step] = []
+    success, failure, dist = bool(info["success"]), "", float(info["goal_distance"])
+    done = success
+    while not done:
+        action = policy(obs)
+        idx = int(action["point"])
+        contact, normal = obs["points"][idx].astype(float).copy(), obs["normals"][idx].astype(float).copy()
+        obs, _, terminated, truncated, info = env.step(action)
+        dist = float(info["goal_distance"])
+        steps.append(Step(idx, np.asarray(action["motion"], float).copy(), contact, normal, bool(info["action_executed"]), e.object_pose(), dist))
+        success, failure = bool(info["success"]), info["failure"]
+        done = terminated or truncated
+    return Episode(engine, seed, info["object_name"], X0, XG, steps, success, dist, failure)
+
+
+def _nearest_object_point(obs: dict, p: np.ndarray) -> int:
+    idx = np.flatnonzero((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5))
+    return int(idx[np.argmin(np.linalg.norm(obs["points"][idx] - p, axis=1))])
+
+
+def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
+    """Replay `source`'s steps in `env` (the other engine) from the same seed; compare poses."""
+    obs, _ = env.reset(seed=source.seed)
+    backend = env.unwrapped.backend
+    out = []
+    for k, s in enumerate(source.steps):
+        substituted = False
+        if mode == "command":
+            outcome = backend.execute(PrimitiveCommand(k + 1, s.contact, s.normal, s.motion))
+            executed = outcome.executed
+        else:
+            idx = s.point
+            ok = idx < len(obs["object_mask"]) and obs["object_mask"][idx] > 0.5 and obs["valid"][idx] > 0.5
+            if not ok:
+                idx, substituted = _nearest_object_point(obs, s.contact), True
+            obs, _, terminated, truncated, info = env.step({"point": idx, "motion": s.motion.astype(np.float32)})
+            executed = bool(info["action_executed"])
+        dt, dr = pose_divergence(s.X_WO, env.unwrapped.object_pose())
+        out.append(ReplayStep(source.seed, source.engine, mode, k + 1, dt, dr, s.executed, executed, substituted))
+        if mode == "action" and (terminated or truncated) and k + 1 < len(source.steps):
+            break  # the replaying env ended the episode (left the bin, lost sight of the object)
+    return out
+
+
+@dc.dataclass
+class CrosscheckResult:
+    config: CrosscheckConfig
+    episodes: dict[str, list[Episode]]
+    replays: list[ReplayStep]
+
+
+def run_crosscheck(config: CrosscheckConfig, log: Callable[[str], None] = print) -> CrosscheckResult:
+    policy = make_policy(config)
+    envs = make_envs(config)
+    episodes: dict[str, list[Episode]] = {e: [] for e in ENGINES}
+    replays: list[ReplayStep] = []
+    try:
+        for i in range(config.episodes):
+            seed = config.seed + i
+            for engine in ENGINES:
+                episodes[engine].append(run_closed_loop(envs[engine], engine, seed, policy))
+            for src, dst in (("drake", "mujoco"), ("mujoco", "drake")):
+                for mode in ("command", "action"):
+                    replays += replay(envs[dst], episodes[src][-1], mode)
+            d, m = episodes["drake"][-1], episodes["mujoco"][-1]
+            log(
+                f"episode {i + 1}/{config.episodes} seed {seed}: drake {'ok' if d.success else 'fail'} "
+                f"{len(d.steps)} steps {d.final_goal_distance * 100:.1f} cm | mujoco {'ok' if m.success else 'fail'} "
+                f"{len(m.steps)} steps {m.final_goal_distance * 100:.1f} cm"
+            )
+    finally:
+        for env in envs.values():
+            env.close()
+    return CrosscheckResult(config, episodes, replays)
+
+
+# -- reports -----------------------------------------------------------------------------------------
+def closed_loop_rows(result: CrosscheckResult) -> list[dict]:
+    rows = []
+    for engine, eps in result.episodes.items():
+        n, k = len(eps), sum(e.success for e in eps)
+        lo, hi = wilson_interval(k, n)
+        dist = np.array([e.final_goal_distance for e in eps]) * 100.0
+        m, mlo, mhi = mean_interval(dist)
+        steps = mean_interval(np.array([len(e.steps) for e in eps], float))
+        rows.append(dict(engine=engine, episodes=n, successes=k, success_rate=k / max(n, 1), success_lo=lo, success_hi=hi,
+                         final_dist_cm=m, final_dist_lo=mlo, final_dist_hi=mhi, steps_mean=steps[0]))
+    return rows
+
+
+def replay_rows(result: CrosscheckResult) -> list[dict]:
+    """Per (source, mode, step): mean / median / max divergence over episodes."""
+    rows = []
+    keys = sorted({(r.source, r.mode, r.step) for r in result.replays})
+    for src, mode, step in keys:
+        rs = [r for r in result.replays if (r.source, r.mode, r.step) == (src, mode, step)]
+        t = np.array([r.translation_cm for r in rs])
+        a = np.array([r.rotation_deg for r in rs])
+        rows.append(dict(source=src, replay_in=[e for e in ENGINES if e != src][0], mode=mode, step=step, n=len(rs),
+                         trans_cm_mean=t.mean(), trans_cm_median=float(np.median(t)), trans_cm_max=t.max(),
+                         rot_deg_mean=a.mean(), rot_deg_median=float(np.median(a)), rot_deg_max=a.max(),
+                         executed_mismatch=sum(r.executed_source != r.executed_replay for r in rs),
+                         substituted=sum(r.substituted for r in rs)))
+    return rows
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    if not rows:
+        path.write_text("")
+        return
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def _episode_rows(result: CrosscheckResult) -> list[dict]:
+    rows = []
+    for engine, eps in result.episodes.items():
+        for e in eps:
+            rows.append(dict(engine=engine, seed=e.seed, object=e.object_name, success=int(e.success), steps=len(e.steps),
+                             final_dist_cm=e.final_goal_distance * 100.0, failure=e.failure,
+                             executed=sum(s.executed for s in e.steps)))
+    return rows
+
+
+def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[str, Path]:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {k: out_dir / n for k, n in (("md", "crosscheck.md"), ("episodes", "episodes.csv"),
+                                          ("replay", "replay.csv"), ("steps", "replay_steps.csv"), ("png", "crosscheck.png"))}
+    closed, rep = closed_loop_rows(result), replay_rows(result)
+    _write_csv(paths["episodes"], _episode_rows(result))
+    _write_csv(paths["replay"], rep)
+    _write_csv(paths["steps"], [dc.asdict(r) for r in result.replays])
+    plot(result, paths["png"])
+    c = result.config
+    lines = [
+        "# Drake vs MuJoCo twin: cross-check",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Variant `{c.variant}`, object set `{c.object_set}`, policy `{c.policy}`"
+        + (f" (`{c.checkpoint}`)" if c.checkpoint else "") + f", {c.episodes} episodes, seeds {c.seed}..{c.seed + c.episodes - 1}. "
+        "Same seed = same object, initial pose and goal in both engines.",
+        "",
+        "## Closed loop (each engine acts on its own observations)",
+        "",
+        "| engine | success | 95% Wilson | final goal distance (cm), mean | 95% t interval | mean steps |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in closed:
+        lines.append(
+            f"| {r['engine']} | {r['successes']}/{r['episodes']} ({100 * r['success_rate']:.0f}%) | "
+            f"[{100 * r['success_lo']:.0f}%, {100 * r['success_hi']:.0f}%] | {r['final_dist_cm']:.2f} | "
+            f"[{r['final_dist_lo']:.2f}, {r['final_dist_hi']:.2f}] | {r['steps_mean']:.2f} |"
+        )
+    lines += [
+        "",
+        "## Open loop (one engine's steps replayed in the other): object pose divergence after each step",
+        "",
+        "`command`: the contact point, normal and motion the recording engine executed, sent straight to the other backend. "
+        "`action`: the point index + motion, through the other env (the index picks a point of its own cloud; "
+        "`subst.` counts steps where it was no object point there and the nearest object point to the recorded contact was used).",
+        "",
+        "| recorded in | replayed in | mode | step | n | translation cm: mean / median / max | rotation deg: mean / median / max | executed differs | subst. |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rep:
+        lines.append(
+            f"| {r['source']} | {r['replay_in']} | {r['mode']} | {r['step']} | {r['n']} | "
+            f"{r['trans_cm_mean']:.2f} / {r['trans_cm_median']:.2f} / {r['trans_cm_max']:.2f} | "
+            f"{r['rot_deg_mean']:.2f} / {r['rot_deg_median']:.2f} / {r['rot_deg_max']:.2f} | {r['executed_mismatch']} | {r['substituted']} |"
+        )
+    lines += ["", f"Files: `{paths['episodes'].name}` (per episode), `{paths['replay'].name}` (table above), "
+              f"`{paths['steps'].name}` (every replayed step), `{paths['png'].name}`.", ""]
+    paths["md"].write_text("\n".join(lines))
+    return paths
+
+
+def plot(result: CrosscheckResult, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    styles = {("drake", "command"): ("C0", "-"), ("drake", "action"): ("C0", "--"),
+              ("mujoco", "command"): ("C1", "-"), ("mujoco", "action"): ("C1", "--")}
+    for (src, mode), (color, ls) in styles.items():
+        rs = [r for r in result.replays if r.source == src and r.mode == mode]
+        if not rs:
+            continue
+        steps = sorted({r.step for r in rs})
+        for ax, key in ((axes[0], "translation_cm"), (axes[1], "rotation_deg")):
+            for r in rs:
+                ax.plot(r.step, getattr(r, key), "o", color=color, alpha=0.25, ms=3)
+            mean = [np.mean([getattr(r, key) for r in rs if r.step == s]) for s in steps]
+            other = "mujoco" if src == "drake" else "drake"
+            ax.plot(steps, mean, ls, color=color, lw=2, label=f"{src} -> {other}, {mode}")
+    axes[0].set(xlabel="step", ylabel="object translation divergence (cm)", title="open-loop replay")
+    axes[1].set(xlabel="step", ylabel="object rotation divergence (deg)", title="open-loop replay")
+    axes[0].legend(fontsize=8)
+    rows = closed_loop_rows(result)
+    x = np.arange(len(rows))
+    rate = np.array([r["success_rate"] for r in rows])
+    err = np.array([[r["success_rate"] - r["success_lo"] for r in rows], [r["success_hi"] - r["success_rate"] for r in rows]])
+    axes[2].bar(x - 0.2, rate, 0.4, yerr=err, capsize=4, color=["C0", "C1"], label="success (95% Wilson)")
+    ax2 = axes[2].twinx()
+    d = np.array([r["final_dist_cm"] for r in rows])
+    derr = np.array([[r["final_dist_cm"] - r["final_dist_lo"] for r in rows], [r["final_dist_hi"] - r["final_dist_cm"] for r in rows]])
+    ax2.bar(x + 0.2, d, 0.4, yerr=np.nan_to_num(derr), capsize=4, color=["C0", "C1"], alpha=0.45, hatch="//")
+    axes[2].set_xticks(x, [r["engine"] for r in rows])
+    axes[2].set(ylim=(0, 1.05), ylabel="success rate (solid)", title="closed loop")
+    ax2.set_ylabel("final goal distance, cm (hatched, 95% t)")
+    fig.suptitle(f"{result.config.variant} / {result.config.object_set} / {result.config.policy}: {result.config.episodes} episodes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
