@@ -84,6 +84,26 @@ class BinBounds:
 
 
 @dc.dataclass
+class HardwareConfig:
+    """LCM interface of the real setup (used only by the hardware build).
+
+    Cameras publish `drake.lcmt_image_array` (one 32-bit float or 16-bit mm depth image) on
+    `{camera_channel_prefix}{camera name}`; the arm's Cartesian impedance controller reads
+    `drake.lcmt_panda_command` on `command_channel` and publishes `drake.lcmt_panda_status` on
+    `status_channel`, where the six "joints" are the hand pose x y z roll pitch yaw of the
+    gripper's virtual chain (see hacman_drake/station/hardware.py).
+    """
+
+    lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
+    camera_channel_prefix: str = "DRAKE_RGBD_CAMERA_IMAGES_"
+    command_channel: str = "HACMAN_GRIPPER_COMMAND"
+    status_channel: str = "HACMAN_GRIPPER_STATUS"
+    command_period: float = 0.01
+    max_image_age: float = 0.5
+    max_status_age: float = 0.1
+
+
+@dc.dataclass
 class Scenario:
     """The whole bin task: plant, models, gripper controller, cameras, bin bounds."""
 
@@ -98,6 +118,7 @@ class Scenario:
     cameras: list[CameraSpec] = dc.field(default_factory=_default_cameras)
     bin_bounds: BinBounds = dc.field(default_factory=BinBounds)
     gravity: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -9.81])
+    hardware: HardwareConfig = dc.field(default_factory=HardwareConfig)
 
 
 def load_scenario(filename: "str | Path | None" = None, data: "str | None" = None) -> "Scenario":

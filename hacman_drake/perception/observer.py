@@ -53,7 +53,8 @@ class PointCloudObserver(LeafSystem):
         lo, hi = np.asarray(bin_bounds.lower), np.asarray(bin_bounds.upper)
         # Background keeps the bin walls and floor around the interior; the object must be inside it.
         self._workspace = (lo - np.array([0.05, 0.05, 0.01]), hi + np.array([0.05, 0.05, 0.0]))
-        self._object_region = (lo + np.array([0.0, 0.0, 0.004]), hi)
+        # Without labels the object is what lies inside the bin, clear of its walls and floor.
+        self._object_region = (lo + np.array([0.01, 0.01, 0.004]), hi - np.array([0.01, 0.01, 0.0]))
         for c in cameras:
             self.DeclareAbstractInputPort(f"{c.name}.depth_image", AbstractValue.Make(ImageDepth32F()))
             if self._use_labels:

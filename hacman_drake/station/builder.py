@@ -95,7 +95,7 @@ def _fov_y_rad(spec: CameraSpec) -> float:
     return float(np.deg2rad(spec.fov_y_deg))
 
 
-def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bool = False) -> Station:
+def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bool = False, lcm=None) -> Station:
     """Build the bin-task station. Ports (both builds):
 
     inputs:  gripper.desired_state (12: x y z roll pitch yaw and their rates)
@@ -106,7 +106,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     if hardware:
         from hacman_drake.station.hardware import MakeHardwareStationInterface
 
-        return MakeHardwareStationInterface(scenario)
+        return MakeHardwareStationInterface(scenario, lcm)
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)

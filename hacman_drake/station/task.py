@@ -35,26 +35,38 @@ def MakeTaskDiagram(
     meshcat: Meshcat | None = None,
     policy=None,
     policy_period: float = 0.01,
+    hardware: bool = False,
+    lcm=None,
+    goal_source: str | None = None,
 ) -> TaskDiagram:
     """Ports: input `primitive.command`; outputs `observation`, `executor.status`,
-    `gripper.state`, and the station's `cheat.*` ports passed through.
+    `gripper.state`, and in simulation the station's `cheat.*` ports passed through.
 
     With `policy` (an object with `decide(obs)`), the loop is closed inside the diagram:
-    observer -> GoalFlow (ground truth) -> HACManPolicy -> executor. Then the input is `goal_pose`
-    (RigidTransform) instead of `primitive.command`, and `critic_map`, `goal_distance`,
-    `policy.decisions` are exported too.
+    observer -> GoalFlow -> HACManPolicy -> executor. The input is then the goal, `goal_pose`
+    (RigidTransform, ground-truth flow) or `goal_cloud` (M x 3, registration), and `critic_map`,
+    `goal_distance`, `policy.decisions`, `observation_with_flow` are exported too.
+
+    `hardware=True` swaps the station for its LCM build (same ports). Everything built on top
+    of it is the same code; only what the hardware cannot give changes: the object is segmented
+    by the bin crop instead of labels, goal flow comes from registration, and the executor must
+    move to pre-contact itself (`precontact_mode="move"`).
     """
     perception = perception or PerceptionConfig()
     primitive = primitive or PrimitiveConfig()
+    goal_source = goal_source or ("registration" if hardware else "ground_truth")
+    if hardware and (goal_source != "registration" or primitive.precontact_mode != "move"):
+        raise ValueError("the hardware build needs goal_source='registration' and precontact_mode='move'")
     builder = DiagramBuilder()
-    station = MakeStation(scenario, meshcat=meshcat)
+    station = MakeStation(scenario, meshcat=meshcat, hardware=hardware, lcm=lcm)
     builder.AddNamedSystem("station", station.diagram)
-    labels = {int(station.object_body.index())}
+    labels = None if hardware else {int(station.object_body.index())}
     observer = builder.AddNamedSystem(
-        "observer", PointCloudObserver(scenario.cameras, scenario.bin_bounds, perception, object_labels=labels)
+        "observer",
+        PointCloudObserver(scenario.cameras, scenario.bin_bounds, perception, object_labels=labels, use_labels=not hardware),
     )
     for cam in scenario.cameras:
-        for port in ("depth_image", "label_image", "X_WC"):
+        for port in ("depth_image", "X_WC") if hardware else ("depth_image", "label_image", "X_WC"):
             name = f"{cam.name}.{port}"
             builder.Connect(station.diagram.GetOutputPort(name), observer.GetInputPort(name))
     executor = builder.AddNamedSystem("executor", PrimitiveExecutor(primitive, scenario.gripper_home))
@@ -66,10 +78,14 @@ def MakeTaskDiagram(
         from hacman_drake.perception.goal_flow_system import GoalFlow
         from hacman_drake.policy.system import HACManPolicy
 
-        goal_flow = builder.AddNamedSystem("goal_flow", GoalFlow("ground_truth", int(station.object_body.index())))
+        if goal_source == "ground_truth":
+            goal_flow = builder.AddNamedSystem("goal_flow", GoalFlow("ground_truth", int(station.object_body.index())))
+            builder.Connect(station.diagram.GetOutputPort("cheat.body_poses"), goal_flow.GetInputPort("body_poses"))
+            builder.ExportInput(goal_flow.GetInputPort("goal_pose"), "goal_pose")
+        else:
+            goal_flow = builder.AddNamedSystem("goal_flow", GoalFlow("registration"))
+            builder.ExportInput(goal_flow.GetInputPort("goal_cloud"), "goal_cloud")
         builder.Connect(observer.GetOutputPort("observation"), goal_flow.GetInputPort("observation"))
-        builder.Connect(station.diagram.GetOutputPort("cheat.body_poses"), goal_flow.GetInputPort("body_poses"))
-        builder.ExportInput(goal_flow.GetInputPort("goal_pose"), "goal_pose")
         policy_system = builder.AddNamedSystem("policy", HACManPolicy(policy, period=policy_period, budget=0))
         builder.Connect(goal_flow.GetOutputPort("observation"), policy_system.GetInputPort("observation"))
         builder.Connect(executor.GetOutputPort("status"), policy_system.GetInputPort("executor.status"))
@@ -80,8 +96,9 @@ def MakeTaskDiagram(
         builder.ExportOutput(goal_flow.GetOutputPort("observation"), "observation_with_flow")
     builder.ExportOutput(observer.GetOutputPort("observation"), "observation")
     builder.ExportOutput(executor.GetOutputPort("status"), "executor.status")
-    for name in ("gripper.state", "cheat.body_poses", "cheat.query_object", "cheat.contact_results"):
+    passthrough = ("gripper.state",) if hardware else ("gripper.state", "cheat.body_poses", "cheat.query_object", "cheat.contact_results")
+    for name in passthrough:
         builder.ExportOutput(station.diagram.GetOutputPort(name), name)
     diagram = builder.Build()
-    diagram.set_name("hacman_task")
+    diagram.set_name("hacman_hardware_task" if hardware else "hacman_task")
     return TaskDiagram(diagram, station, executor, observer, policy_system, goal_flow)

@@ -1,0 +1,145 @@
+"""The hardware build end to end, in-process: fake camera and arm peers on an in-memory LCM."""
+
+import numpy as np
+import pytest
+from drake import lcmt_panda_command
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+
+from hacman_drake.control.primitive import Phase, PrimitiveConfig
+from hacman_drake.policy.scripted import ScriptedPolicy
+from hacman_drake.scenario import Scenario
+from hacman_drake.station.builder import MakeStation
+from hacman_drake.station.lcm_messages import decode_command, encode_depth, encode_status
+from hacman_drake.station.task import MakeTaskDiagram
+
+
+def _rendered(task_sim, xyz):
+    """Depth images of the cube at `xyz` from the simulated cameras, and its labelled object points."""
+    task_sim.reset(xyz=xyz)
+    st = task_sim.task.station.diagram
+    ctx = st.GetMyContextFromRoot(task_sim.root)
+    depth = {c.name: np.array(st.GetOutputPort(f"{c.name}.depth_image").Eval(ctx).data)[..., 0]
+             for c in task_sim.task.station.scenario.cameras}
+    obs = task_sim.task.diagram.GetOutputPort("observation").Eval(task_sim.root)
+    return depth, obs["points"][(obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)]
+
+
+class Peers:
+    """A camera peer publishing fixed depth images and an arm peer that tracks commands perfectly."""
+
+    def __init__(self, lcm, scenario, depth):
+        self.lcm, self.hw, self.depth = lcm, scenario.hardware, depth
+        self.pose = np.r_[scenario.gripper_home, np.zeros(6)]
+        self.commands = []
+        lcm.Subscribe(self.hw.command_channel, self._on_command)
+
+    def _on_command(self, data):
+        x, check = decode_command(lcmt_panda_command.decode(data))
+        assert check.ok, check.reason
+        self.commands.append(x)
+        self.pose = x
+
+    def publish(self, t, image_delay=0.0):
+        utime = int(t * 1e6)
+        for name, d in self.depth.items():
+            self.lcm.Publish(self.hw.camera_channel_prefix + name, encode_depth(d, int((t - image_delay) * 1e6)).encode())
+        self.lcm.Publish(self.hw.status_channel, encode_status(self.pose, utime).encode())
+
+
+def _hardware_task(lcm, scenario):
+    prim = PrimitiveConfig(precontact_mode="move", transit_duration=1.0)
+    return MakeTaskDiagram(scenario, primitive=prim, policy=ScriptedPolicy(), hardware=True, lcm=lcm)
+
+
+def _run(sim, peers, duration, dt=0.02, **publish_kw):
+    root = sim.get_mutable_context()
+    t_end = root.get_time() + duration
+    while root.get_time() < t_end - 1e-9:
+        peers.publish(root.get_time(), **publish_kw)
+        sim.AdvanceTo(root.get_time() + dt)
+
+
+def test_one_policy_decision_comes_out_over_lcm(task_sim):
+    scenario = Scenario()
+    depth, _ = _rendered(task_sim, (0.0, 0.0, 0.03))
+    _, goal_points = _rendered(task_sim, (0.08, 0.0, 0.03))
+    lcm = DrakeLcm("memq://")
+    task = _hardware_task(lcm, scenario)
+    sim = Simulator(task.diagram)
+    root = sim.get_mutable_context()
+    task.diagram.GetInputPort("goal_cloud").FixValue(root, goal_points)
+    task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), 1)
+    peers = Peers(lcm, scenario, depth)
+    _run(sim, peers, 0.3)
+    assert int(task.diagram.GetOutputPort("policy.decisions").Eval(root)[0]) == 1
+    ex_ctx = task.executor.GetMyContextFromRoot(root)
+    assert task.executor.phase(ex_ctx) == Phase.TRANSIT_IN
+    cmd = task.diagram.GetSubsystemByName("policy").GetOutputPort("command").Eval(
+        task.policy.GetMyContextFromRoot(root))
+    # Goal 8 cm along +x (from registration, no ground truth): push from the -x face along +x.
+    assert cmd.contact_W[0] < -0.02 and cmd.motion[0] > 0.5 and cmd.normal_W[0] < -0.7
+    _run(sim, peers, 0.8)  # transit: over the pre-contact point at home height, then down to it
+    pre = cmd.contact_W + 0.02 * cmd.normal_W
+    C = np.array(peers.commands)
+    over = (np.linalg.norm(C[:, :2] - pre[:2], axis=1) < 0.01) & (np.abs(C[:, 2] - scenario.gripper_home[2]) < 0.02)
+    assert over.any(), "never passed over the pre-contact point at home height"
+    assert np.linalg.norm(C[:, :3] - pre, axis=1).min() < 0.005  # reached the pre-contact pose
+    assert C[-1, 0] > pre[0] + 0.005  # and then approaches the contact (+x) on its own
+    assert len(C) > 40 and np.all(np.isfinite(C))
+
+
+def test_bad_images_make_no_decision_and_no_motion(task_sim):
+    scenario = Scenario()
+    depth, goal_points = _rendered(task_sim, (0.0, 0.0, 0.03))
+    lcm = DrakeLcm("memq://")
+    task = _hardware_task(lcm, scenario)
+    sim = Simulator(task.diagram)
+    root = sim.get_mutable_context()
+    task.diagram.GetInputPort("goal_cloud").FixValue(root, goal_points)
+    task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), 1)
+    wrong_size = {k: v[:-1, :-1] for k, v in depth.items()}
+    peers = Peers(lcm, scenario, wrong_size)
+    _run(sim, peers, 0.2)
+    st = task.station.diagram
+    st_ctx = st.GetMyContextFromRoot(root)
+    assert st.GetOutputPort("camera0.healthy").Eval(st_ctx)[0] == 0.0
+    assert "expected 320x240" in st.GetOutputPort("camera0.diagnostics").Eval(st_ctx)
+    nan_images = {k: np.full_like(v, np.nan) for k, v in depth.items()}
+    peers.depth = nan_images
+    _run(sim, peers, 0.2)
+    assert "no valid pixel" in st.GetOutputPort("camera1.diagnostics").Eval(st_ctx)
+    peers.depth = depth
+    _run(sim, peers, 0.2, image_delay=1.0)  # images taken a second ago
+    assert "stale" in st.GetOutputPort("camera2.diagnostics").Eval(st_ctx)
+    assert int(task.diagram.GetOutputPort("policy.decisions").Eval(root)[0]) == 0
+    home = np.asarray(scenario.gripper_home)
+    assert all(np.allclose(c[:6], home) for c in peers.commands)
+
+
+def test_garbage_commands_and_stale_status_hold_the_last_good_pose():
+    scenario = Scenario()
+    lcm = DrakeLcm("memq://")
+    station = MakeStation(scenario, hardware=True, lcm=lcm)
+    sim = Simulator(station.diagram)
+    root = sim.get_mutable_context()
+    port = station.diagram.GetInputPort("gripper.desired_state")
+    peers = Peers(lcm, scenario, {})
+    good = np.r_[0.05, 0.0, 0.3, 0, 0, 0, np.zeros(6)]
+    port.FixValue(root, good)
+    _run(sim, peers, 0.1)
+    np.testing.assert_allclose(peers.commands[-1], good)
+    for garbage in (np.full(12, np.nan), np.r_[5.0, 0, 0.3, np.zeros(9)]):  # NaN, outside the workspace
+        port.FixValue(root, garbage)
+        _run(sim, peers, 0.1)
+        np.testing.assert_allclose(peers.commands[-1][:6], good[:6])
+        assert station.diagram.GetOutputPort("gripper.command_accepted").Eval(
+            station.diagram.GetMyContextFromRoot(root))[0] == 0.0
+    # Arm status goes silent: once it is stale, new commands are held until it is back.
+    port.FixValue(root, good)
+    sim.AdvanceTo(root.get_time() + 0.3)  # no peer messages: status is now 0.3 s old
+    port.FixValue(root, np.r_[0.0, 0.05, 0.3, np.zeros(9)])
+    sim.AdvanceTo(root.get_time() + 0.2)
+    lcm.HandleSubscriptions(0)
+    np.testing.assert_allclose(peers.commands[-1][:6], good[:6])
+    assert station.diagram.GetOutputPort("gripper.healthy").Eval(station.diagram.GetMyContextFromRoot(root))[0] == 0.0
