@@ -338,6 +338,10 @@ def plot(result: CrosscheckResult, path: Path) -> None:
     axes[0].set(xlabel="step", ylabel="object translation divergence (cm)", title="open-loop replay")
     axes[1].set(xlabel="step", ylabel="object rotation divergence (deg)", title="open-loop replay")
     axes[0].legend(fontsize=8)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes[:2]:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     rows = closed_loop_rows(result)
     x = np.arange(len(rows))
     rate = np.array([r["success_rate"] for r in rows])
