@@ -65,7 +65,7 @@ def load_spec(name: str, root: Path = OBJECTS_DIR, split_file: Path = SPLIT_FILE
         name=meta.name,
         category=meta.category,
         split=split,
-        sdf_path=(REPO_ROOT / meta.sdf).resolve(),
+        sdf_path=(Path(root).parents[1] / meta.sdf).resolve(),  # meta.sdf is relative to the repo root
         stable_poses=load_stable_poses(dirs[name]),
         extent_m=np.asarray(meta.extent_m, float),
         mass_kg=float(meta.mass_kg),

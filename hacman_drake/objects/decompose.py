@@ -24,6 +24,7 @@ class DecomposeConfig:
     resolution: int = 1500
     mcts_iterations: int = 100
     convex_tolerance: float = 1e-3  # hull volume excess below which the mesh counts as convex
+    weld_m: float = 2.5e-4  # hull vertices are snapped to this grid: Drake rejects sliver faces
     seed: int = 0
 
 
@@ -38,6 +39,16 @@ def is_convex(mesh: trimesh.Trimesh, tol: float) -> bool:
     return abs(mesh.convex_hull.volume - mesh.volume) <= tol * mesh.volume
 
 
+def clean_hull(vertices: np.ndarray, weld_m: float) -> trimesh.Trimesh:
+    """Convex hull of vertices snapped to a grid, so no face is a near-degenerate sliver.
+
+    Drake builds each compliant convex piece's pressure field from the hull's faces and throws
+    ("Cannot instantiate plane from normal") on faces whose normal has vanishing length.
+    """
+    v = np.unique(np.round(np.asarray(vertices, float) / weld_m) * weld_m, axis=0)
+    return trimesh.convex.convex_hull(v)
+
+
 def union_volume(pieces: list[trimesh.Trimesh]) -> float:
     """Volume of the union of the pieces (they may overlap), by a manifold3d boolean."""
     ms = [manifold3d.Manifold.hull_points(np.asarray(p.vertices, np.float32)) for p in pieces]
@@ -46,7 +57,7 @@ def union_volume(pieces: list[trimesh.Trimesh]) -> float:
 
 def decompose(mesh: trimesh.Trimesh, cfg: DecomposeConfig) -> Decomposition:
     if is_convex(mesh, cfg.convex_tolerance):
-        hull = mesh.convex_hull
+        hull = clean_hull(mesh.vertices, cfg.weld_m)
         return Decomposition([hull], abs(hull.volume - mesh.volume) / mesh.volume, "convex")
     coacd.set_log_level("error")
     parts = coacd.run_coacd(
@@ -61,7 +72,7 @@ def decompose(mesh: trimesh.Trimesh, cfg: DecomposeConfig) -> Decomposition:
     )
     pieces = []
     for verts, faces in parts:
-        piece = trimesh.Trimesh(verts, faces, process=True).convex_hull  # exact hull, consistent winding
+        piece = clean_hull(verts, cfg.weld_m)  # exact hull, consistent winding, no slivers
         if piece.volume > 1e-4 * mesh.volume:  # drop slivers that only add contact cost
             pieces.append(piece)
     if not pieces:

@@ -109,8 +109,10 @@ def make_watertight(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> trimes
         m = to_manifold(mesh)
     except Exception as err:
         raise MeshError(f"{name}: not a manifold after repair ({err})") from None
-    if m.status() != manifold3d.Error.NoError or m.is_empty():
+    if m.status() != manifold3d.Error.NoError:
         raise MeshError(f"{name}: not a closed 2-manifold after repair ({m.status().name})")
+    if m.is_empty():
+        raise MeshError(f"{name}: no closed solid could be recovered (open or self-intersecting surface)")
     solid = from_manifold(m)
     if solid.volume <= 0 or not solid.is_volume:
         raise MeshError(f"{name}: zero or negative volume after repair")

@@ -25,13 +25,16 @@ from pydrake.systems.framework import DiagramBuilder
 
 @dataclass(frozen=True)
 class DropConfig:
+    # SAP at 2 ms: measured here, the station's lagged 5 ms step leaves light (30-130 g) objects
+    # chattering in 1-5 of 8 drops at a 1e7 Pa modulus, which would filter out shapes for a solver
+    # artifact; SAP at 2 ms settled 8/8 on every object tried. `objects build` can switch back.
     time_step_s: float = 0.002
-    contact_approximation: str = "lagged"
-    settle_s: float = 2.0  # unstable if not still by then
+    contact_approximation: str = "sap"
+    settle_s: float = 2.5  # unstable if not still by then (sim seconds)
     check_every_s: float = 0.05
-    still_for_s: float = 0.25  # still = below both speeds for this long
-    max_speed_m_s: float = 0.005
-    max_ang_speed_rad_s: float = 0.05
+    still_for_s: float = 0.3  # still = pose within the tolerances below over this window
+    max_drift_m: float = 0.001  # displacement, not velocity: contact chatter is not motion
+    max_drift_rad: float = 0.02
     drop_clearance_m: tuple[float, float] = (0.005, 0.05)  # gap under the lowest possible point
     xy_jitter_m: float = 0.02
     table_half_m: float = 0.5
@@ -118,6 +121,16 @@ class DropRig:
         pts = np.concatenate(all_pts)
         return float(np.linalg.norm(pts, axis=1).max()), pts.max(0) - pts.min(0)
 
+    def _still(self, poses: list[RigidTransform]) -> bool:
+        last = poses[-1]
+        for X in poses[:-1]:
+            d = X.InvertAndCompose(last)
+            if np.linalg.norm(d.translation()) > self.cfg.max_drift_m:
+                return False
+            if d.rotation().ToAngleAxis().angle() > self.cfg.max_drift_rad:
+                return False
+        return True
+
     def drop(self, q_wxyz: np.ndarray, xyz: np.ndarray) -> tuple[np.ndarray, bool, float]:
         cfg, plant, ctx = self.cfg, self.plant, self.plant_context
         self.context.SetTimeStateAndParametersFrom(self.default_state)
@@ -125,22 +138,22 @@ class DropRig:
         plant.SetFreeBodyPose(ctx, self.body, RigidTransform(Quaternion(q / np.linalg.norm(q)), np.asarray(xyz, float)))
         plant.SetFreeBodySpatialVelocity(ctx, self.body, SpatialVelocity(np.zeros(6)))
         self.simulator.Initialize()
+        window = int(round(cfg.still_for_s / cfg.check_every_s))
+        history: list[RigidTransform] = []
         t, still_since = 0.0, None
         while t < cfg.settle_s - 1e-9:
             t += cfg.check_every_s
             self.simulator.AdvanceTo(t)
-            V = self.body.EvalSpatialVelocityInWorld(ctx)
-            slow = (np.linalg.norm(V.translational()) < cfg.max_speed_m_s
-                    and np.linalg.norm(V.rotational()) < cfg.max_ang_speed_rad_s)
-            still_since = (still_since if still_since is not None else t - cfg.check_every_s) if slow else None
-            if still_since is not None and t - still_since >= cfg.still_for_s - 1e-9:
+            history.append(self.body.EvalPoseInWorld(ctx))
+            if len(history) > window and self._still(history[-window - 1:]):
+                still_since = t - cfg.still_for_s
                 break
         X = self.body.EvalPoseInWorld(ctx)
         p = X.translation()
         on_table = abs(p[0]) < cfg.table_half_m and abs(p[1]) < cfg.table_half_m and p[2] > -0.01
         qw = X.rotation().ToQuaternion().wxyz()
         qw = qw if qw[0] >= 0 else -qw
-        stable = still_since is not None and t - still_since >= cfg.still_for_s - 1e-9 and on_table
+        stable = still_since is not None and on_table
         return np.concatenate([qw, p]), bool(stable), float(still_since) if stable else float("nan")
 
     def run(self, n: int, seed: int) -> DropResult:

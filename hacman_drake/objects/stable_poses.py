@@ -66,13 +66,13 @@ def record_drops(meta: ObjectMeta, obj_dir: Path, sdf_path: Path, n: int, seed: 
         "n": int(n),
         "seed": int(seed),
         "unstable": int((~result.stable).sum()),
-        "unstable_fraction": round(result.unstable_fraction, 4),
+        "unstable_fraction": round(float(result.unstable_fraction), 4),
         "settle_s": cfg.settle_s,
         "time_step_s": cfg.time_step_s,
         "median_settle_time_s": float(np.nanmedian(result.settle_time_s)) if result.stable.any() else None,
     }
     if meta.source == "primitive":  # no mesh pipeline ran: take mass and size from the SDF
-        meta.mass_kg = rig.mass_kg
+        meta.mass_kg = float(rig.mass_kg)
         meta.extent_m = [round(float(e), 6) for e in rig.extent_m]
     meta.save(obj_dir)
     return result

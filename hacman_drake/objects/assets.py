@@ -1,0 +1,162 @@
+"""One object from mesh to simulation-ready assets, written into a staging tree first.
+
+A staging root mirrors the repository (`sdf/objects/`, `models/objects/`), so the SDF's
+relative mesh URIs resolve the same way while the drop tests run in staging and after the
+move into place. Nothing reaches the real folders until `commit_staged` runs.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import trimesh
+
+from hacman_drake import MODELS_DIR, REPO_ROOT, SDF_DIR
+from hacman_drake.objects.decompose import DecomposeConfig, decompose
+from hacman_drake.objects.mesh_pipeline import MeshConfig, flatness, mass_properties, prepare
+from hacman_drake.objects.sdf_writer import ContactConfig, SdfObject, write_sdf
+from hacman_drake.objects.stability import DropConfig
+from hacman_drake.objects.stable_poses import OBJECTS_DIR, ObjectMeta, record_drops
+
+SDF_OBJECTS_DIR = SDF_DIR / "objects"
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    mesh: MeshConfig = field(default_factory=MeshConfig)
+    decompose: DecomposeConfig = field(default_factory=DecomposeConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    drop: DropConfig = field(default_factory=DropConfig)
+
+
+@dataclass
+class Staged:
+    meta: ObjectMeta
+    unstable_fraction: float
+
+
+def staging_paths(root: Path, name: str) -> tuple[Path, Path]:
+    """(object folder, SDF path) inside a staging root."""
+    return root / "models" / "objects" / name, root / "sdf" / "objects" / f"{name}.sdf"
+
+
+def final_paths(dest: Path, name: str) -> tuple[Path, Path]:
+    """(object folder, SDF path) in a destination tree laid out like the repository."""
+    return staging_paths(dest, name)
+
+
+@contextmanager
+def staging_root(dest: Path = REPO_ROOT) -> Iterator[Path]:
+    """A temporary tree on the same filesystem as dest's models/ (so the final move is a rename)."""
+    objects_dir = Path(dest) / "models" / "objects"
+    created = [p for p in (objects_dir, objects_dir.parent) if not p.exists()]
+    objects_dir.mkdir(parents=True, exist_ok=True)
+    root = Path(tempfile.mkdtemp(prefix=".staging-", dir=objects_dir))
+    try:
+        yield root
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+        for p in created:  # leave no empty folders behind after a failed import
+            if p.is_dir() and not any(p.iterdir()):
+                p.rmdir()
+
+
+def _export_obj(mesh: trimesh.Trimesh, path: Path) -> None:
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False, digits=6)
+    path.write_text(text)
+
+
+def stage_object(
+    raw: trimesh.Trimesh,
+    name: str,
+    category: str,
+    root: Path,
+    cfg: PipelineConfig,
+    *,
+    cylindrical: bool = False,
+    source: str = "imported",
+    generator: dict | None = None,
+    unit_scale: float = 1.0,
+    rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0),
+    drops: int = 100,
+    drop_seed: int = 0,
+    skip_drops_if_flat: float | None = None,
+    dest: Path = REPO_ROOT,
+) -> Staged:
+    """Repair, scale, decompose, write SDF and meshes into `root`, then run the drop tests.
+
+    Raises MeshError for unusable meshes before anything is written.
+    If `skip_drops_if_flat` is set and the object is flatter than that, drops are skipped
+    (the object will be filtered anyway) and its unstable fraction is reported as nan.
+    """
+    solid = prepare(raw, cfg.mesh, name, unit_scale)
+    dec = decompose(solid, cfg.decompose)
+    mp = mass_properties(solid, cfg.mesh.density_kg_m3)
+    obj_dir, sdf_path = staging_paths(root, name)
+    obj_dir.mkdir(parents=True, exist_ok=True)
+    visual = obj_dir / "visual.obj"
+    _export_obj(solid, visual)
+    pieces = []
+    for k, piece in enumerate(dec.pieces):
+        p = obj_dir / f"piece_{k:02d}.obj"
+        _export_obj(piece, p)
+        pieces.append(p)
+    final_obj_dir, final_sdf = final_paths(Path(dest), name)
+    sdf_obj = SdfObject(
+        name=name,
+        mass_kg=mp.mass_kg,
+        inertia_com=mp.inertia_com,
+        visual_path=final_obj_dir / visual.name,
+        piece_paths=[final_obj_dir / p.name for p in pieces],
+        rgba=rgba,
+    )
+    write_sdf(sdf_obj, sdf_path, uri_base=final_sdf.parent, contact=cfg.contact)
+    flat = flatness(solid)
+    meta = ObjectMeta(
+        name=name,
+        category=category,
+        cylindrical=cylindrical,
+        source=source,
+        sdf=final_sdf.relative_to(Path(dest)).as_posix(),
+        mass_kg=round(float(mp.mass_kg), 6),
+        extent_m=[round(float(e), 6) for e in solid.extents],
+        convex_pieces=len(pieces),
+        volume_error=round(float(dec.volume_error), 5),
+        decomposition=dec.method,
+        flatness=round(float(flat), 4),
+        volume_m3=float(f"{mp.volume_m3:.6e}"),
+        generator=dict(generator or {}),
+    )
+    if skip_drops_if_flat is not None and flat > skip_drops_if_flat:
+        meta.drops = {"n": 0, "skipped": "flat"}
+        meta.save(obj_dir)
+        return Staged(meta, float("nan"))
+    result = record_drops(meta, obj_dir, sdf_path, drops, drop_seed, cfg.drop)
+    return Staged(meta, result.unstable_fraction)
+
+
+def commit_staged(root: Path, name: str, dest: Path = REPO_ROOT) -> None:
+    """Move one staged object into models/objects and sdf/objects, replacing an older one."""
+    obj_dir, sdf_path = staging_paths(root, name)
+    final_obj_dir, final_sdf = final_paths(Path(dest), name)
+    final_sdf.parent.mkdir(parents=True, exist_ok=True)
+    if final_obj_dir.exists():
+        old = root / f".old-{name}"
+        os.replace(final_obj_dir, old)
+    os.replace(obj_dir, final_obj_dir)
+    os.replace(sdf_path, final_sdf)
+
+
+def remove_object(name: str, dest: Path = REPO_ROOT) -> None:
+    obj_dir, sdf = final_paths(Path(dest), name)
+    shutil.rmtree(obj_dir, ignore_errors=True)
+    sdf.unlink(missing_ok=True)
+
+
+__all__ = ["PipelineConfig", "Staged", "stage_object", "commit_staged", "staging_root", "remove_object", "MODELS_DIR"]

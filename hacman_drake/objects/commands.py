@@ -1,0 +1,155 @@
+"""`hacman-drake objects {import,build,list,preview}`.
+
+Errors a user can fix (bad mesh, bad name) print one line and return 1, with no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("objects", help="object set: import meshes, build the procedural set, list")
+    sub = p.add_subparsers(dest="objects_command", required=True)
+
+    imp = sub.add_parser("import", help="turn a mesh (OBJ/STL/PLY/...) into a simulation-ready object")
+    imp.add_argument("mesh", type=Path)
+    imp.add_argument("--category", required=True)
+    imp.add_argument("--name", default=None, help="object name (default: the file name)")
+    imp.add_argument("--density", type=float, default=500.0, help="kg/m^3 (default 500)")
+    imp.add_argument("--unit-scale", type=float, default=1.0, help="multiply raw coordinates first (mm: 0.001)")
+    imp.add_argument("--cylindrical", action="store_true", help="mark as part of the cylindrical subset")
+    imp.add_argument("--drops", type=int, default=100, help="drop tests / stable-pose attempts (default 100)")
+    imp.add_argument("--seed", type=int, default=0)
+    imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
+    imp.add_argument("--force", action="store_true", help="replace an existing object of that name")
+    imp.add_argument("--root", type=Path, default=None,
+                     help="repository-like tree to write models/objects and sdf/objects into (default: this repo)")
+    imp.set_defaults(func=cmd_import)
+
+    b = sub.add_parser("build", help="generate, filter (A.1), split and write the procedural object set")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--drops", type=int, default=100, help="drops per object for filter + stable poses (paper: 100)")
+    b.add_argument("--instances", type=int, default=5, help="instances per category")
+    b.add_argument("--workers", type=int, default=2)
+    b.add_argument("--contact-approximation", default="sap", choices=["sap", "lagged", "similar", "lagrange"],
+                   help="discrete contact solver of the drop rig (default sap)")
+    b.add_argument("--time-step", type=float, default=0.002, help="drop rig plant step in s (default 0.002)")
+    b.add_argument("--no-preview", action="store_true", help="skip the PNG grid")
+    b.set_defaults(func=cmd_build)
+
+    ls = sub.add_parser("list", help="table of objects: name, category, split, pieces, mass, poses, extent")
+    ls.add_argument("set", nargs="?", default=None, help="an object set (all, train, ...); default every object")
+    ls.set_defaults(func=cmd_list)
+
+    pv = sub.add_parser("preview", help="render the PNG grid of the object set")
+    pv.set_defaults(func=cmd_preview)
+
+
+def _fail(msg: str) -> int:
+    print(f"hacman-drake objects: error: {msg}", file=sys.stderr)
+    return 1
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from dataclasses import replace
+
+    from hacman_drake.objects.assets import PipelineConfig, commit_staged, stage_object, staging_root
+    from hacman_drake.objects.dataset import SINGLE_CUBE, object_dirs
+    from hacman_drake.objects.decompose import DecomposeConfig
+    from hacman_drake.objects.mesh_pipeline import MeshConfig, MeshError, load_mesh
+    from hacman_drake import REPO_ROOT
+
+    dest = (args.root or REPO_ROOT).resolve()
+
+    name = args.name or re.sub(r"[^a-z0-9_]+", "_", args.mesh.stem.lower()).strip("_")
+    if not re.fullmatch(r"[a-z0-9][a-z0-9_\-]*", name or ""):
+        return _fail(f"object name {name!r} must be lower-case letters, digits, '_' or '-'")
+    if name == SINGLE_CUBE:
+        return _fail(f"{name!r} is reserved for the station's cube")
+    if name in object_dirs(dest / "models" / "objects") and not args.force:
+        return _fail(f"object {name!r} exists; pass --force to replace it or --name to pick another")
+    if not (args.density > 0):
+        return _fail(f"--density must be positive, got {args.density}")
+    if not (args.unit_scale > 0):
+        return _fail(f"--unit-scale must be positive, got {args.unit_scale}")
+    cfg = PipelineConfig(mesh=MeshConfig(density_kg_m3=args.density),
+                         decompose=DecomposeConfig(max_pieces=args.max_pieces))
+    t0 = time.perf_counter()
+    try:
+        raw = load_mesh(args.mesh)
+        with staging_root(dest) as root:
+            staged = stage_object(raw, name, args.category, root, cfg, cylindrical=args.cylindrical,
+                                  source="imported", generator={"file": args.mesh.name},
+                                  unit_scale=args.unit_scale, drops=args.drops, drop_seed=args.seed, dest=dest)
+            commit_staged(root, name, dest)
+    except MeshError as err:
+        return _fail(str(err))
+    except Exception as err:  # CoACD / Drake failures: still one line, nothing written (staging removed)
+        return _fail(f"{args.mesh.name}: {type(err).__name__}: {err}")
+    m = staged.meta
+    print(f"imported {name} ({args.category}): {m.convex_pieces} convex pieces ({m.decomposition}, "
+          f"volume error {m.volume_error:.1%}), mass {m.mass_kg * 1000:.0f} g, extent "
+          f"{' x '.join(f'{e * 100:.1f}' for e in m.extent_m)} cm, {m.drops['n'] - m.drops['unstable']} stable poses "
+          f"from {m.drops['n']} drops, {time.perf_counter() - t0:.1f} s")
+    print(f"  sdf: {m.sdf}")
+    if m.flatness > 1.5:
+        print(f"  warning: flat (extent ratio {m.flatness:.2f} > 1.5); the paper's filter would drop it")
+    if staged.unstable_fraction > 0.10:
+        print(f"  warning: {staged.unstable_fraction:.0%} of drops still moving after settling; "
+              "the paper's filter would drop it")
+    return 0
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from hacman_drake.objects.build import REPORT_FILE, BuildConfig, build, summary_lines
+
+    if args.drops < 1 or args.instances < 1 or args.workers < 1:
+        return _fail("--drops, --instances and --workers must be >= 1")
+    from hacman_drake.objects.assets import PipelineConfig
+    from hacman_drake.objects.stability import DropConfig
+
+    drop = DropConfig(time_step_s=args.time_step, contact_approximation=args.contact_approximation)
+    cfg = BuildConfig(seed=args.seed, drops=args.drops, instances_per_category=args.instances, workers=args.workers,
+                      pipeline=PipelineConfig(drop=drop))
+    try:
+        report = build(cfg)
+    except RuntimeError as err:
+        return _fail(str(err))
+    for line in summary_lines(report):
+        print(line)
+    print(f"report: {REPORT_FILE}")
+    if not args.no_preview:
+        return cmd_preview(args)
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from hacman_drake.objects.dataset import load_object_set, load_spec, object_dirs
+
+    try:
+        specs = load_object_set(args.set) if args.set else [load_spec(n) for n in object_dirs()]
+    except KeyError as err:
+        return _fail(err.args[0])
+    print(f"{'name':18s} {'category':14s} {'split':16s} {'pieces':>6s} {'mass_g':>7s} {'poses':>5s}  extent_cm")
+    for s in specs:
+        ext = " x ".join(f"{e * 100:4.1f}" for e in s.extent_m)
+        print(f"{s.name:18s} {s.category:14s} {s.split:16s} {s.convex_pieces:6d} {s.mass_kg * 1000:7.1f} "
+              f"{len(s.stable_poses):5d}  {ext}")
+    print(f"{len(specs)} objects")
+    return 0
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    from hacman_drake.objects.preview import PREVIEW_FILE, render_grid
+
+    render_grid(PREVIEW_FILE)
+    print(f"preview: {PREVIEW_FILE}")
+    return 0
