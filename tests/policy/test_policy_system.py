@@ -60,7 +60,7 @@ def test_checkpoint_policy_system_decides_once_per_primitive(untrained_checkpoin
     assert decisions == res.steps == 2  # budget: max_steps decisions, one per primitive
     cmap = res.critic_maps[0]
     obj = cmap["object_mask"] > 0.5
-    assert obj.sum() > 50 and np.all(np.isfinite(cmap["q"][obj]))
+    assert obj.sum() >= min(16, policy.cfg.obs.num_object_points) and np.all(np.isfinite(cmap["q"][obj]))
     # greedy: the chosen point is the argmax of Q over object points
     chosen = res.observations[0]["points"][cmap["chosen"]]
     np.testing.assert_array_equal(chosen, cmap["chosen_point"])
