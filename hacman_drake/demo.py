@@ -82,5 +82,8 @@ def run_demo(args: argparse.Namespace) -> int:
     html.write_text(meshcat.StaticHtml())
     print(f"success {successes}/{args.episodes}; wrote {html} and point-cloud PNGs to {out}")
     if args.meshcat:
-        input("Meshcat is serving the recording; press Enter to exit.")
+        try:
+            input(f"Meshcat is serving the recording at {meshcat.web_url()}; press Enter to exit.")
+        except EOFError:  # no terminal attached
+            pass
     return 0

@@ -93,5 +93,8 @@ def run_command(args: argparse.Namespace) -> int:
     print(f"success {k}/{len(results)} = {k / len(results):.2f} (95% CI {lo:.2f}-{hi:.2f}); "
           f"mean final goal distance {100 * summary['mean_final_goal_distance_m']:.1f} cm; wrote {out}/run_results.json")
     if args.meshcat:
-        input("press Enter to exit")
+        try:
+            input("Meshcat is still serving; press Enter to exit.")
+        except EOFError:
+            pass
     return 0
