@@ -227,3 +227,32 @@ def test_mujoco_env_same_seed_same_episode():
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     np.testing.assert_array_equal(runs[0][1], runs[1][1])
     assert runs[0][2] == runs[1][2]
+
+
+def _convex_piece_objects() -> list:
+    from pathlib import Path
+
+    try:
+        specs = load_object_set("all")
+    except (KeyError, FileNotFoundError, ValueError):
+        return []
+    return [s for s in specs if s.name != "cube" and Path(s.sdf_path).is_file()]
+
+
+def test_convex_piece_objects_rest_at_their_stable_poses_in_the_twin():
+    from hacman_drake.envs.episodes import pose7_to_matrix
+
+    specs = _convex_piece_objects()[:3]
+    if not specs:
+        pytest.skip("no convex-piece objects are built in this checkout")
+    b = MujocoBackend(Scenario(), PerceptionConfig(), PrimitiveConfig(), 0.25)
+    for spec in specs:
+        b.load_object(spec)
+        X = pose7_to_matrix(np.asarray(spec.stable_poses[0], float))
+        b.reset(X, 0)
+        _advance(b, 1.0)
+        P = b.object_pose()
+        assert np.linalg.norm(P[:3, 3] - X[:3, 3]) < 2e-3, spec.name  # Drake's stable pose is stable here
+        assert _angle_deg(P[:3, :3], X[:3, :3]) < 2.0, spec.name
+        cloud = b.segmented_cloud().object_points_m3
+        assert len(cloud) > 50 and cloud[:, 2].min() < PerceptionConfig().object_voxel, spec.name
