@@ -70,6 +70,9 @@ class AlgoConfig:
     target_noise: float = 0.2  # TD3 target policy smoothing
     target_noise_clip: float = 0.5
     q_clamp: tuple[float, float] = (-20.0, 0.0)
+    # The learner trains on reward_scale * env reward. beta=0.1 and the [-20, 0] clamp assume
+    # per-step rewards of order 1; an env reward of -(mean goal distance in m) is of order 0.1.
+    reward_scale: float = 1.0
     # "softmax" (HACMan) or "random" ("Random Location" ablation: uniform over object points)
     location_policy: str = "softmax"
     # "point" (HACMan). "regress" / "none" are the baselines of a later issue.
@@ -125,8 +128,10 @@ def cpu_small() -> Config:
     return Config(
         name="cpu-small",
         network=NetworkConfig(backbone=bb, critic_mlp=[64, 64], actor_mlp=[64]),
-        obs=ObsConfig(num_object_points=64, num_background_points=64),
-        algo=AlgoConfig(initial_steps=1000),
+        obs=ObsConfig(num_object_points=32, num_background_points=32),
+        # lr 1e-3 (paper 1e-4) and rewards x10 are what made the toy learn in minutes (see
+        # models/checkpoints/toy-planar/RESULTS.md); the rest is the paper's.
+        algo=AlgoConfig(initial_steps=1000, lr=1e-3, reward_scale=10.0),
         train=TrainConfig(num_workers=2, buffer_size=100_000, eval_every=1000, checkpoint_every=1000,
                           log_every=100, torch_threads=1),
     )

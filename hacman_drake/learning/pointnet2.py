@@ -181,17 +181,23 @@ def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
 
 
 class SetAbstraction(nn.Module):
-    """PointConv-style SA: MLP([x_j, p_j - p_c]) over the ball, masked max over neighbours."""
+    """PointConv-style SA: MLP([x_j, p_j - p_c]) over each ball, max over neighbours.
+
+    The first layer is linear, so W[x_j, p_j - p_c] = (W_x x_j + W_p p_j) - W_p p_c: it is applied
+    once per point and per centre and then gathered, instead of once per (centre, neighbour) pair.
+    """
 
     def __init__(self, in_ch: int, channels: list[int]):
         super().__init__()
-        self.net = mlp([in_ch + 3] + channels)
+        self.lin_x = nn.Linear(in_ch, channels[0])
+        self.lin_p = nn.Linear(3, channels[0], bias=False)
+        self.rest = mlp(channels)
 
     def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk):
+        h_bnc = self.lin_x(x_bnc) + self.lin_p(pos_bn3)
+        h_bmkc = gather_points(h_bnc, nbr_bmk) - self.lin_p(center_bm3).unsqueeze(2)
         # masked neighbour slots repeat the first (always inside) neighbour, so a plain max is exact
-        rel_bmk3 = gather_points(pos_bn3, nbr_bmk) - center_bm3.unsqueeze(2)
-        h_bmkc = self.net(torch.cat([gather_points(x_bnc, nbr_bmk), rel_bmk3], dim=-1))
-        return h_bmkc.amax(dim=2)
+        return self.rest(torch.relu(h_bmkc)).amax(dim=2)
 
 
 class GlobalSetAbstraction(nn.Module):

@@ -194,8 +194,8 @@ class Trainer:
                         continue
                     nxt = self._learner_obs([res.obs])[0]
                     nh = self.buffer.add_obs(nxt)
-                    self.buffer.add(handles[i], int(extra["learner_point"][i]), actions[i]["motion"], res.reward,
-                                    res.terminated, nh)
+                    self.buffer.add(handles[i], int(extra["learner_point"][i]), actions[i]["motion"],
+                                    a.reward_scale * res.reward, res.terminated, nh)
                     self.env_steps += 1
                     ep_ret[i] += res.reward
                     if res.terminated or res.truncated:

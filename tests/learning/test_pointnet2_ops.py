@@ -87,3 +87,20 @@ def test_backbone_ignores_padding_content():
     out2, _ = net(x, build_plan(pos2, valid, cfg))
     torch.testing.assert_close(out1[valid], out2[valid])
     assert out1.shape == (2, 64, cfg.fp1_mlp[-1])
+
+
+def test_set_abstraction_matches_explicit_pair_mlp():
+    """The factored first layer equals the textbook MLP over [x_j, p_j - p_c] per pair."""
+    from hacman_drake.learning.pointnet2 import SetAbstraction, gather_points
+
+    torch.manual_seed(0)
+    sa = SetAbstraction(4, [8, 6])
+    pos, valid = _cloud(5, b=2, n=30)
+    x = torch.randn(2, 30, 4)
+    centers = pos[:, :5]
+    nbr, _ = ball_query(pos, valid, centers, 0.4, 7)
+    out = sa(x, pos, centers, nbr)
+    pair = torch.cat([gather_points(x, nbr), gather_points(pos, nbr) - centers.unsqueeze(2)], -1)
+    w = torch.cat([sa.lin_x.weight, sa.lin_p.weight], 1)
+    ref = sa.rest(torch.relu(pair @ w.T + sa.lin_x.bias)).amax(2)
+    torch.testing.assert_close(out, ref, rtol=1e-5, atol=1e-5)

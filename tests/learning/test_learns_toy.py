@@ -1,0 +1,53 @@
+"""The full hybrid learner learns the toy push task (seeded; short version of the shipped toy run)."""
+
+import time
+
+import numpy as np
+import pytest
+
+from hacman_drake.learning.collect import InProcessCollector
+from hacman_drake.learning.configs import apply_overrides, named_config
+from hacman_drake.learning.evaluate import run_episodes, summarize
+from hacman_drake.learning.train import RunOptions, Trainer
+
+# an easier toy (translation goals only) and a smaller point set so the check fits in a minute
+ENV = {"goal_yaw": 0.0, "goal_translation": (0.04, 0.09)}
+
+
+def _greedy_success(trainer, episodes=30):
+    col = InProcessCollector("toy-planar", 5, seed=999, overrides=ENV)
+    recs = run_episodes(trainer.policy, col, trainer.cfg.obs, episodes, np.random.default_rng(0))
+    return summarize(recs)["success_rate"]
+
+
+def _run(tmp_path, steps, extra=()):
+    cfg = apply_overrides(named_config("cpu-small"), [
+        "obs.num_object_points=16", "obs.num_background_points=16", "network.backbone.max_neighbors=8",
+        "algo.initial_steps=200", "train.log_every=100", "train.eval_every=100000",
+        "train.checkpoint_every=100000", "train.save_buffer=false", *extra])
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", seed=0, total_steps=steps, num_workers=4,
+                      env_overrides=ENV, processes=False, progress=False, tensorboard=False)
+    tr = Trainer(cfg, opts)
+    before = _greedy_success(tr)
+    t = time.time()
+    tr.run()
+    return before, _greedy_success(tr), time.time() - t
+
+
+def test_hybrid_td3_learns_toy_push(tmp_path):
+    before, after, wall = _run(tmp_path, steps=700)
+    print(f"greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s")
+    assert after >= 0.4 and after - before >= 0.25
+
+
+@pytest.mark.slow
+def test_hybrid_td3_learns_full_toy_planar(tmp_path):
+    """The full toy-planar task (translation + yaw goals) to >= 90% greedy success."""
+    cfg = apply_overrides(named_config("cpu-small"), ["algo.initial_steps=300", "train.eval_every=250",
+                                                      "train.eval_episodes=20", "train.save_buffer=false"])
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", seed=0, total_steps=2500, num_workers=4,
+                      processes=False, progress=False, tensorboard=False)
+    tr = Trainer(cfg, opts)
+    tr.run()
+    col = InProcessCollector("toy-planar", 5, seed=999)
+    assert summarize(run_episodes(tr.policy, col, cfg.obs, 50, np.random.default_rng(0)))["success_rate"] >= 0.9
