@@ -68,7 +68,8 @@ def staging_root(dest: Path = REPO_ROOT) -> Iterator[Path]:
 
 
 def _export_obj(mesh: trimesh.Trimesh, path: Path) -> None:
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False, digits=6)
+    # Normals are required: Drake's VTK renderer (the station's depth cameras) rejects an OBJ without them.
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_texture=False, digits=6)
     path.write_text(text)
 
 
