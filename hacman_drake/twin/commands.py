@@ -19,7 +19,8 @@ def add_parser(subparsers) -> None:
     )
     who = p.add_mutually_exclusive_group()
     who.add_argument("--checkpoint", type=str, default=None, help="greedy policy from a HACMan checkpoint folder")
-    who.add_argument("--policy", choices=["scripted"], default=None, help="the scripted push policy (default)")
+    who.add_argument("--policy", choices=["scripted", "random"], default=None,
+                     help="scripted push policy (default), or seeded random pushes (long episodes)")
     p.add_argument("--object-set", default="single-cube")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--variant", default="single-planar")
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         object_set=args.object_set,
         episodes=args.episodes,
         seed=args.seed,
-        policy="checkpoint" if args.checkpoint else "scripted",
+        policy="checkpoint" if args.checkpoint else (args.policy or "scripted"),
         checkpoint=args.checkpoint,
     )
     if config.episodes < 1:

@@ -5,11 +5,13 @@ sampler, same seed). Then:
 
 * closed loop: the policy acts on each engine's own observations; success and final goal
   distance per engine, with 95% intervals (Wilson for rates, Student t for means);
-* open loop: one engine's recorded actions are replayed in the other, in two ways: the
-  *command* (contact point, normal and motion actually executed, straight to the backend), and
-  the *action* (point index + motion, through the env, so the index picks a point of the
-  replaying engine's own cloud). After each step the object poses are compared: translation
-  (cm) and rotation (deg) divergence from the recording engine.
+* open loop: one engine's recorded actions are replayed in the other, in three ways: the
+  *command* (contact point, normal and motion actually executed, straight to the backend), the
+  *action* (point index + motion, through the env, so the index picks a point of the
+  replaying engine's own cloud), both compounding over the episode, and *resync*: before each
+  command the replaying engine's object is put at the recording engine's pre-step pose (at
+  rest), so the divergence is one push's model error without the history. After each step the
+  object poses are compared: translation (cm) and rotation (deg) divergence.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ class CrosscheckConfig:
     object_set: str = "single-cube"
     episodes: int = 20
     seed: int = 0
-    policy: str = "scripted"  # scripted | checkpoint
+    policy: str = "scripted"  # scripted | random | checkpoint
     checkpoint: str | None = None
 
 
@@ -66,7 +68,7 @@ class Episode:
 class ReplayStep:
     episode_seed: int
     source: str  # engine that recorded the actions
-    mode: str  # command | action
+    mode: str  # command | action | resync
     step: int
     translation_cm: float
     rotation_deg: float
@@ -108,7 +110,24 @@ def pose_divergence(Xa: np.ndarray, Xb: np.ndarray) -> tuple[float, float]:
     return dt, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
+class RandomPushPolicy:
+    """A seeded random object point and a uniform motion in [-1, 1]^3: long episodes whose
+    open-loop replays show how divergence grows over many pushes (the scripted policy is done in ~2)."""
+
+    def __init__(self, seed: int = 0):
+        self.reset(seed)
+
+    def reset(self, seed: int) -> None:
+        self._rng = np.random.default_rng([seed, 7])
+
+    def __call__(self, obs: dict) -> dict:
+        idx = np.flatnonzero((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5))
+        return {"point": int(self._rng.choice(idx)), "motion": self._rng.uniform(-1, 1, 3).astype(np.float32)}
+
+
 def make_policy(config: CrosscheckConfig) -> Policy:
+    if config.policy == "random":
+        return RandomPushPolicy(config.seed)
     if config.policy == "scripted":
         from hacman_drake.policy.scripted import scripted_push_action
 
@@ -121,7 +140,7 @@ def make_policy(config: CrosscheckConfig) -> Policy:
         except ImportError as err:
             raise RuntimeError(f"checkpoint policies are not available in this build: {err}") from err
         return load_greedy_policy(config.checkpoint)
-    raise ValueError(f"unknown policy {config.policy!r}; choose scripted or checkpoint")
+    raise ValueError(f"unknown policy {config.policy!r}; choose scripted, random or checkpoint")
 
 
 def make_envs(config: CrosscheckConfig) -> dict:
@@ -131,6 +150,8 @@ def make_envs(config: CrosscheckConfig) -> dict:
 
 
 def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
+    if hasattr(policy, "reset"):  # seeded per episode, so both engines draw the same stream
+        policy.reset(seed)
     obs, info = env.reset(seed=seed)
     e = env.unwrapped
     X0, XG = e.object_pose(), e.goal_pose
@@ -154,6 +175,22 @@ def _nearest_object_point(obs: dict, p: np.ndarray) -> int:
     return int(idx[np.argmin(np.linalg.norm(obs["points"][idx] - p, axis=1))])
 
 
+def _teleport_object(backend, X_WO: np.ndarray) -> None:
+    """Object at X_WO and at rest, in either backend."""
+    from hacman_drake.twin.backend import MujocoBackend
+
+    if isinstance(backend, MujocoBackend):
+        backend.set_object_pose(X_WO)  # zeroes its velocity
+        return
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.math import SpatialVelocity
+
+    st = backend.task_diagram.station
+    ctx = st.plant.GetMyMutableContextFromRoot(backend.simulator.get_mutable_context())
+    st.plant.SetFreeBodyPose(ctx, st.object_body, RigidTransform(X_WO))
+    st.plant.SetFreeBodySpatialVelocity(ctx, st.object_body, SpatialVelocity(np.zeros(3), np.zeros(3)))
+
+
 def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
     """Replay `source`'s steps in `env` (the other engine) from the same seed; compare poses."""
     obs, _ = env.reset(seed=source.seed)
@@ -161,7 +198,9 @@ def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
     out = []
     for k, s in enumerate(source.steps):
         substituted = False
-        if mode == "command":
+        if mode in ("command", "resync"):
+            if mode == "resync":
+                _teleport_object(backend, source.X_WO0 if k == 0 else source.steps[k - 1].X_WO)
             outcome = backend.execute(PrimitiveCommand(k + 1, s.contact, s.normal, s.motion))
             executed = outcome.executed
         else:
@@ -196,7 +235,7 @@ def run_crosscheck(config: CrosscheckConfig, log: Callable[[str], None] = print)
             for engine in ENGINES:
                 episodes[engine].append(run_closed_loop(envs[engine], engine, seed, policy))
             for src, dst in (("drake", "mujoco"), ("mujoco", "drake")):
-                for mode in ("command", "action"):
+                for mode in ("command", "resync", "action"):
                     replays += replay(envs[dst], episodes[src][-1], mode)
             d, m = episodes["drake"][-1], episodes["mujoco"][-1]
             log(
@@ -297,6 +336,7 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
         "## Open loop (one engine's steps replayed in the other): object pose divergence after each step",
         "",
         "`command`: the contact point, normal and motion the recording engine executed, sent straight to the other backend. "
+        "`resync`: the same, but before each step the object is put at the recording engine's pre-step pose (one push's error, no history). "
         "`action`: the point index + motion, through the other env (the index picks a point of its own cloud; "
         "`subst.` counts steps where it was no object point there and the nearest object point to the recorded contact was used).",
         "",
@@ -322,8 +362,8 @@ def plot(result: CrosscheckResult, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
-    styles = {("drake", "command"): ("C0", "-"), ("drake", "action"): ("C0", "--"),
-              ("mujoco", "command"): ("C1", "-"), ("mujoco", "action"): ("C1", "--")}
+    styles = {("drake", "command"): ("C0", "-"), ("drake", "resync"): ("C0", ":"), ("drake", "action"): ("C0", "--"),
+              ("mujoco", "command"): ("C1", "-"), ("mujoco", "resync"): ("C1", ":"), ("mujoco", "action"): ("C1", "--")}
     for (src, mode), (color, ls) in styles.items():
         rs = [r for r in result.replays if r.source == src and r.mode == mode]
         if not rs:

@@ -103,7 +103,9 @@ class TwinWorld:
         return X
 
     def set_object_pose(self, X_WO: np.ndarray) -> None:
+        """Teleport the object and leave it at rest."""
         self.data.qpos[self._oq : self._oq + 7] = object_pose7(np.asarray(X_WO, float))
+        self.data.qvel[self._ov : self._ov + 6] = 0.0
         mujoco.mj_kinematics(self.model, self.data)
 
     def object_is_still(self, config: PrimitiveConfig) -> bool:

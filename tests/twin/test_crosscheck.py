@@ -45,7 +45,7 @@ def test_one_episode_crosscheck_writes_table_and_plot(tmp_path):
     np.testing.assert_allclose(d.X_WG, m.X_WG)  # same goal from the same seed
     np.testing.assert_allclose(d.X_WO0[:3, :3], m.X_WO0[:3, :3], atol=1e-6)
     modes = {(r.source, r.mode) for r in result.replays}
-    assert modes == {("drake", "command"), ("drake", "action"), ("mujoco", "command"), ("mujoco", "action")}
+    assert modes == {(e, m) for e in ("drake", "mujoco") for m in ("command", "resync", "action")}
     cmd = [r for r in result.replays if r.mode == "command" and r.step == 1]
     assert all(r.translation_cm < 2.0 for r in cmd)  # one replayed push lands within 2 cm
     paths = write_report(result, tmp_path, "test")
