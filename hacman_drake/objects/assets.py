@@ -17,14 +17,12 @@ from typing import Iterator
 
 import trimesh
 
-from hacman_drake import MODELS_DIR, REPO_ROOT, SDF_DIR
+from hacman_drake import REPO_ROOT
 from hacman_drake.objects.decompose import DecomposeConfig, decompose
 from hacman_drake.objects.mesh_pipeline import MeshConfig, flatness, mass_properties, prepare
 from hacman_drake.objects.sdf_writer import ContactConfig, SdfObject, write_sdf
 from hacman_drake.objects.stability import DropConfig
-from hacman_drake.objects.stable_poses import OBJECTS_DIR, ObjectMeta, record_drops
-
-SDF_OBJECTS_DIR = SDF_DIR / "objects"
+from hacman_drake.objects.stable_poses import ObjectMeta, record_drops
 
 
 @dataclass(frozen=True)
@@ -68,9 +66,24 @@ def staging_root(dest: Path = REPO_ROOT) -> Iterator[Path]:
 
 
 def _export_obj(mesh: trimesh.Trimesh, path: Path) -> None:
-    # Normals are required: Drake's VTK renderer (the station's depth cameras) rejects an OBJ without them.
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_texture=False, digits=6)
+    """Collision pieces: vertices and faces only (Drake takes their convex hull)."""
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False, digits=6)
     path.write_text(text)
+
+
+def export_visual(mesh: trimesh.Trimesh, path: Path) -> None:
+    """Visual mesh with vertex normals, split at sharp edges. Normals are required: Drake's VTK
+    renderer (the station's depth cameras) rejects an OBJ without them; shared normals across
+    sharp edges would round off the box edges."""
+    text = trimesh.exchange.obj.export_obj(mesh.smooth_shaded, include_normals=True, include_texture=False, digits=6)
+    path.write_text(text)
+
+
+def load_visual(path: Path) -> trimesh.Trimesh:
+    """A visual OBJ back as the closed solid it was made from (vertices re-merged across normals)."""
+    mesh = trimesh.load(path, force="mesh")
+    mesh.merge_vertices(merge_norm=True, merge_tex=True)
+    return mesh
 
 
 def stage_object(
@@ -102,7 +115,7 @@ def stage_object(
     obj_dir, sdf_path = staging_paths(root, name)
     obj_dir.mkdir(parents=True, exist_ok=True)
     visual = obj_dir / "visual.obj"
-    _export_obj(solid, visual)
+    export_visual(solid, visual)
     pieces = []
     for k, piece in enumerate(dec.pieces):
         p = obj_dir / f"piece_{k:02d}.obj"
@@ -159,5 +172,3 @@ def remove_object(name: str, dest: Path = REPO_ROOT) -> None:
     shutil.rmtree(obj_dir, ignore_errors=True)
     sdf.unlink(missing_ok=True)
 
-
-__all__ = ["PipelineConfig", "Staged", "stage_object", "commit_staged", "staging_root", "remove_object", "MODELS_DIR"]
