@@ -93,6 +93,8 @@ def main() -> None:
     ap.add_argument("--native", action="store_true", help="also bench each config at its own point count")
     ap.add_argument("--threads", type=int, default=torch.get_num_threads())
     ap.add_argument("--repeats", type=int, default=2, help="x policy_delay updates per measurement")
+    ap.add_argument("--fps", choices=["cache", "live", "both"], default="both",
+                    help="FPS indices cached with the observation (as in training) or recomputed per batch")
     ap.add_argument("--devices", nargs="+", default=["cpu"] + (["cuda"] if torch.cuda.is_available() else []))
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -108,7 +110,7 @@ def main() -> None:
                 if (c.num_object_points, c.num_background_points) != tuple(args.points):
                     runs.append((name, c.num_object_points, c.num_background_points, dev))
     for name, no, nb, dev in runs:
-        for cached in (True, False):
+        for cached in {"cache": (True,), "live": (False,), "both": (True, False)}[args.fps]:
             r = bench(name, no, nb, dev, args.repeats if name != "paper" or dev != "cpu" else 1, cached)
             print(f"{r['config']:<10} {r['points']:>8} {dev:>4} {'cache' if cached else 'live':>6} "
                   f"{r['updates_per_s']:>8.2f} {r['s_per_update']:>8.3f} {r['sampling_s']:>9.3f} "

@@ -1,0 +1,33 @@
+"""Shipped checkpoints load with hacman_drake alone (weights_only) and still solve their task."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from hacman_drake.learning.collect import InProcessCollector
+from hacman_drake.learning.evaluate import run_episodes, summarize
+from hacman_drake.learning.pretrained import MODELS, CheckpointPolicy
+
+TOY = MODELS / "toy-planar"
+
+
+@pytest.mark.skipif(not (TOY / "weights.pt").exists(), reason="toy checkpoint not shipped in this checkout")
+def test_shipped_toy_checkpoint_solves_toy():
+    sd = torch.load(TOY / "weights.pt", weights_only=True)
+    assert set(sd) == {"actor", "critic"}
+    pol = CheckpointPolicy.load(TOY)
+    col = InProcessCollector("toy-planar", 5, seed=4242)
+    res = summarize(run_episodes(pol.policy, col, pol.cfg.obs, 30, np.random.default_rng(0)))
+    assert res["success_rate"] >= 0.8
+    obs = col.reset()[0]
+    action = pol(obs)
+    assert obs["object_mask"][action["point"]] == 1.0 and action["motion"].shape == (3,)
+
+
+def test_shipped_checkpoints_have_versioned_plain_configs():
+    for folder in Path(MODELS).glob("*/"):
+        if (folder / "weights.pt").exists():
+            text = (folder / "config.yaml").read_text()
+            assert "format_version: 1" in text and "!!python" not in text
