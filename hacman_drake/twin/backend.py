@@ -9,30 +9,25 @@ and its sampling seed (seed, simulated time in ms).
 
 from __future__ import annotations
 
-import dataclasses as dc
-import os
 import time
 
+import mujoco
 import numpy as np
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering for render_rgb (read at import)
-
-import mujoco  # noqa: E402
-
-from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig  # noqa: E402
-from hacman_drake.perception.point_cloud import (  # noqa: E402
+from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
+from hacman_drake.perception.point_cloud import (
     CameraFrame,
     PerceptionConfig,
     SegmentedCloud,
     fixed_size_observation,
     segment_and_downsample,
 )
-from hacman_drake.scenario import Scenario  # noqa: E402
-from hacman_drake.station.sim_driver import PrimitiveOutcome  # noqa: E402
-from hacman_drake.twin.mjcf import TwinPhysics  # noqa: E402
-from hacman_drake.twin.raycast import RayCamera  # noqa: E402
-from hacman_drake.twin.scene import scene_from_scenario  # noqa: E402
-from hacman_drake.twin.world import TwinWorld  # noqa: E402
+from hacman_drake.scenario import Scenario
+from hacman_drake.station.sim_driver import PrimitiveOutcome
+from hacman_drake.twin.mjcf import TwinPhysics
+from hacman_drake.twin.raycast import RayCamera
+from hacman_drake.twin.scene import scene_from_scenario
+from hacman_drake.twin.world import TwinWorld
 
 
 def workspace_box(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -60,7 +55,6 @@ class MujocoBackend:
         self._cameras = [RayCamera.from_spec(c) for c in scenario.cameras]
         self._workspace = workspace_box(scenario)
         self._seed = 0
-        self._renderer = None
         self.timing = {"physics": 0.0, "rendering": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
 
     @property
@@ -72,8 +66,6 @@ class MujocoBackend:
         if spec.name not in self._worlds:
             scene = scene_from_scenario(self.scenario, object_sdf=spec.sdf_path)
             self._worlds[spec.name] = TwinWorld(scene, self.scenario, self._primitive, self.physics)
-        if self._world is not self._worlds[spec.name]:
-            self._renderer = None
         self._world = self._worlds[spec.name]
 
     def load_object_sdf(self, sdf_path) -> None:
@@ -129,12 +121,13 @@ class MujocoBackend:
     def render_rgb(self) -> np.ndarray | None:
         """Camera 0 in colour through MuJoCo's offscreen renderer, or None where no GL works."""
         w = self._world
+        cam = self.scenario.cameras[0]
         try:
-            if self._renderer is None:
-                cam = self.scenario.cameras[0]
-                self._renderer = mujoco.Renderer(w.model, cam.height, cam.width)
-            mujoco.mj_forward(w.model, w.data)
-            self._renderer.update_scene(w.data, camera=self.scenario.cameras[0].name)
-            return self._renderer.render().copy()
+            # A fresh context per picture, closed at once: a MuJoCo EGL context left current in
+            # the process breaks Drake's VTK EGL rendering (eglMakeCurrent errors) in the same process.
+            with mujoco.Renderer(w.model, cam.height, cam.width) as renderer:
+                mujoco.mj_forward(w.model, w.data)
+                renderer.update_scene(w.data, camera=cam.name)
+                return renderer.render().copy()
         except Exception:  # no usable GL backend on this machine: rendering is optional
             return None

@@ -256,3 +256,12 @@ def test_convex_piece_objects_rest_at_their_stable_poses_in_the_twin():
         assert _angle_deg(P[:3, :3], X[:3, :3]) < 2.0, spec.name
         cloud = b.segmented_cloud().object_points_m3
         assert len(cloud) > 50 and cloud[:, 2].min() < PerceptionConfig().object_voxel, spec.name
+
+
+def test_twin_renders_rgb_where_gl_works(engines):
+    b = engines["mujoco"]
+    b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+    img = b.render_rgb()
+    if img is None:
+        pytest.skip("no headless GL backend for MuJoCo's renderer on this machine")
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8 and img.std() > 5
