@@ -75,6 +75,11 @@ class TwinWorld:
         self.time = 0.0
         self._next_tick = 0
 
+    @property
+    def executor_context(self):
+        """The executor's own context (drive it by hand in tests, as sim_driver does Drake's)."""
+        return self._ex_ctx
+
     # -- state -------------------------------------------------------------------------------------
     def reset(self, X_WO: np.ndarray) -> None:
         m, d = self.model, self.data
