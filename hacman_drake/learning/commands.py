@@ -39,6 +39,7 @@ def add_parser(subparsers) -> None:
                    help="named config (paper|cpu-small; default paper on CUDA, cpu-small on CPU) or a YAML file")
     t.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="config override, e.g. --set algo.initial_steps=500 (repeatable)")
+    t.add_argument("--ablation", default=None, help="greedy | random-location | no-actor-map (configs.ABLATIONS)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
     t.add_argument("--max-minutes", type=float, default=None, help="stop with a checkpoint after this wall time")
@@ -88,7 +89,16 @@ def run_train(args: argparse.Namespace) -> int:
             print(f"hacman-drake train: {out} already holds a run; pass --resume or choose another --out",
                   file=sys.stderr)
             return 2
-        cfg = apply_overrides(_load_cfg(args.config, device), args.set)
+        from hacman_drake.learning.configs import ABLATIONS
+
+        if args.ablation and args.ablation not in ABLATIONS:
+            print(f"hacman-drake train: unknown ablation {args.ablation!r}; known: {sorted(ABLATIONS)}", file=sys.stderr)
+            return 2
+        try:
+            cfg = apply_overrides(_load_cfg(args.config, device), ABLATIONS.get(args.ablation, []) + args.set)
+        except (ValueError, KeyError) as err:
+            print(f"hacman-drake train: {err}", file=sys.stderr)
+            return 2
     opts = RunOptions(variant=args.variant, out_dir=out, seed=args.seed, device=device, total_steps=args.steps,
                       num_workers=args.workers, env_overrides=_kv(args.env_opt), processes=not args.in_process,
                       max_minutes=args.max_minutes, progress=not args.no_progress)

@@ -139,6 +139,19 @@ def cpu_small() -> Config:
 
 NAMED_CONFIGS = {"paper": Config, "cpu-small": cpu_small}
 
+# Ablations of the paper (App. C) as overrides on any named config; same classes, no copies.
+# "goal-pc", "goal-transform", "regress-location" and "no-location" are named by the config fields
+# they need (obs.goal_encoding, algo.contact_mode) and rejected by validate() until built.
+ABLATIONS: dict[str, list[str]] = {
+    "greedy": ["algo.gamma=0.0"],
+    "random-location": ["algo.location_policy=random"],
+    "no-actor-map": ["network.actor_map=false"],
+    "goal-pc": ["obs.goal_encoding=goal_pc"],
+    "goal-transform": ["obs.goal_encoding=goal_transform"],
+    "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8"],
+    "no-location": ["algo.contact_mode=none", "algo.policy_delay=8"],
+}
+
 
 def named_config(name: str) -> Config:
     if name not in NAMED_CONFIGS:
