@@ -53,12 +53,16 @@ def ball_query(
     k = min(k, n)
     d2_bmn = torch.cdist(center_bm3, pos_bn3, compute_mode="donot_use_mm_for_euclid_dist").square()
     inside_bmn = (d2_bmn <= radius * radius) & valid_bn.bool().unsqueeze(1)
-    ar = torch.arange(n, device=pos_bn3.device)
-    key_bmn = torch.where(inside_bmn, ar, n + ar)  # inside points first, then by index
-    key_bmk, idx_bmk = torch.topk(key_bmn, k, dim=-1, largest=False, sorted=True)
-    mask_bmk = key_bmk < n
-    idx_bmk = torch.where(mask_bmk, idx_bmk, idx_bmk[..., :1])
-    return idx_bmk, mask_bmk
+    # rank of each inside point among the inside points (index order); scatter the first k into
+    # slots 0..k-1 and everything else into a spare slot k (a cumsum + scatter, no top-k sort)
+    rank_bmn = inside_bmn.cumsum(-1) - 1
+    keep_bmn = inside_bmn & (rank_bmn < k)
+    slot_bmn = torch.where(keep_bmn, rank_bmn, torch.full_like(rank_bmn, k))
+    out = torch.zeros(*inside_bmn.shape[:2], k + 1, dtype=torch.long, device=pos_bn3.device)
+    out.scatter_(-1, slot_bmn, torch.arange(n, device=pos_bn3.device).expand_as(slot_bmn))
+    mask_bmk = torch.arange(k, device=pos_bn3.device) < keep_bmn.sum(-1, keepdim=True)
+    idx_bmk = out[..., :k]
+    return torch.where(mask_bmk, idx_bmk, idx_bmk[..., :1]), mask_bmk
 
 
 def knn_weights(
