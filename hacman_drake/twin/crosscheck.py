@@ -103,6 +103,28 @@ def mean_interval(x: np.ndarray) -> tuple[float, float, float]:
     return (m, m - h, m + h)
 
 
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """Two-sided exact McNemar p-value from the discordant pairs (one engine succeeds, the other not)."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n)
+
+
+def paired_outcomes(result: "CrosscheckResult") -> dict:
+    """Per seed, success in both / Drake only / twin only / neither, and the McNemar p-value."""
+    d = {e.seed: e.success for e in result.episodes["drake"]}
+    m = {e.seed: e.success for e in result.episodes["mujoco"]}
+    seeds = sorted(set(d) & set(m))
+    out = dict(both=sum(d[s] and m[s] for s in seeds), drake_only=sum(d[s] and not m[s] for s in seeds),
+               mujoco_only=sum(m[s] and not d[s] for s in seeds), neither=sum(not d[s] and not m[s] for s in seeds))
+    out["mcnemar_p"] = mcnemar_exact(out["drake_only"], out["mujoco_only"])
+    dist = np.array([[e.final_goal_distance for e in result.episodes[k]] for k in ENGINES]) * 100.0
+    out["dist_diff_cm"] = mean_interval(dist[1] - dist[0])  # twin minus Drake, paired by seed
+    return out
+
+
 def pose_divergence(Xa: np.ndarray, Xb: np.ndarray) -> tuple[float, float]:
     """(translation in cm, rotation angle in degrees) between two 4x4 poses."""
     dt = float(np.linalg.norm(Xa[:3, 3] - Xb[:3, 3])) * 100.0
@@ -331,7 +353,13 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
             f"[{100 * r['success_lo']:.0f}%, {100 * r['success_hi']:.0f}%] | {r['final_dist_cm']:.2f} | "
             f"[{r['final_dist_lo']:.2f}, {r['final_dist_hi']:.2f}] | {r['steps_mean']:.2f} |"
         )
+    pair = paired_outcomes(result)
+    dd = pair["dist_diff_cm"]
     lines += [
+        "",
+        f"Paired by seed: both succeed {pair['both']}, Drake only {pair['drake_only']}, twin only {pair['mujoco_only']}, "
+        f"neither {pair['neither']}; exact McNemar p = {pair['mcnemar_p']:.3g}. Final distance, twin minus Drake: "
+        f"{dd[0]:.2f} cm [{dd[1]:.2f}, {dd[2]:.2f}] (95% t, paired).",
         "",
         "## Open loop (one engine's steps replayed in the other): object pose divergence after each step",
         "",

@@ -18,7 +18,9 @@ Mapping from the Drake station (see also hacman_drake/twin/README.md):
   mu_dynamic as 2 mu1 mu2 / (mu1 + mu2), MuJoCo would take the max; the lagged discrete solver
   uses mu_dynamic only, so it maps to MuJoCo's sliding friction. condim 3 (no torsional or rolling
   friction: Drake has none either, the spin resistance of a face contact comes from the spread of
-  the contact patch in Drake and from MuJoCo's multiple contact points here), elliptic cones.
+  the contact patch in Drake and from MuJoCo's multiple contact points here; MuJoCo's corner
+  points resist spin about 2x more than Drake's uniform-pressure patch, measured in the README),
+  elliptic cones.
 * Stiffness. Drake's compliant hydroelastic cube (E = 1e7 Pa, 6 cm) on a rigid table is a
   contact stiffness of about E A / h = 1e7 * 0.0036 / 0.03 = 1.2e6 N/m (sub-micron sag). MuJoCo's
   soft constraints cannot be that stiff and stable at a useful step: the time constant must stay

@@ -19,6 +19,14 @@ def test_wilson_interval_known_values():
     assert wilson_interval(0, 20)[0] == 0.0
 
 
+def test_mcnemar_exact_known_values():
+    from hacman_drake.twin.crosscheck import mcnemar_exact
+
+    assert mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(5, 1) == pytest.approx(0.21875)  # 2 * (1 + 6) / 64
+    assert mcnemar_exact(0, 6) == pytest.approx(0.03125)
+
+
 def test_mean_interval_and_pose_divergence():
     m, lo, hi = mean_interval(np.array([1.0, 2.0, 3.0]))
     assert m == 2.0 and lo == pytest.approx(2.0 - 2.4841, abs=1e-3) and hi == pytest.approx(2.0 + 2.4841, abs=1e-3)
@@ -50,5 +58,5 @@ def test_one_episode_crosscheck_writes_table_and_plot(tmp_path):
     assert all(r.translation_cm < 2.0 for r in cmd)  # one replayed push lands within 2 cm
     paths = write_report(result, tmp_path, "test")
     text = paths["md"].read_text()
-    assert "| drake |" in text and "| mujoco |" in text and "Wilson" in text
+    assert "| drake |" in text and "| mujoco |" in text and "Wilson" in text and "McNemar" in text
     assert paths["png"].stat().st_size > 10_000
