@@ -19,6 +19,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--max-steps", type=int, default=10)
     p.add_argument("--seed", type=int, default=0, help="episode i uses seed + i, as `hacman-drake eval`")
     p.add_argument("--device", default="auto")
+    p.add_argument("--goal-source", choices=["ground_truth", "registration"], default="ground_truth",
+                   help="goal flow from ground truth, or from registration to a goal cloud recorded at reset")
     p.add_argument("--out", default="run_out", help="folder for critic-map PNGs and results")
     p.add_argument("--meshcat", action="store_true", help="show the scene and critic maps live in Meshcat")
     p.set_defaults(func=run_command)
@@ -52,7 +54,7 @@ def run_command(args: argparse.Namespace) -> int:
     name, policy = _policy(args)
     variant = dict(VARIANT_CONFIGS[args.variant])
     variant["object_set"] = args.object
-    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps)
+    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps, goal_source=args.goal_source)
     scenario = load_scenario(config.scenario_file)
     objects = load_object_set(args.object)
     meshcat = None
@@ -71,9 +73,11 @@ def run_command(args: argparse.Namespace) -> int:
         episode = sample_episode(objects, config.task, scenario.bin_bounds, config.placement_margin, config.planar_goal_range, rng)
         res = runner.run_episode(episode, keep_frames=(i == 0))
         results.append(res)
+        truth = (f"; actual: {100 * res.true_goal_distance:.1f} cm, success {res.true_success}"
+                 if args.goal_source == "registration" else "")
         print(f"episode {i} (seed {args.seed + i}, {res.object_name}): steps {res.steps}, "
               f"final goal distance {100 * res.goal_distance:.1f} cm, success {res.success}"
-              + (f" ({res.failure})" if res.failure else ""))
+              + (f" ({res.failure})" if res.failure else "") + truth)
         if i == 0:
             for k, (cmap, obs) in enumerate(zip(res.critic_maps, res.observations)):
                 if cmap is not None:
@@ -82,14 +86,22 @@ def run_command(args: argparse.Namespace) -> int:
                         show_critic_map(meshcat, cmap, obs)
     k = sum(r.success for r in results)
     lo, hi = wilson_interval(k, len(results))
+    k_true = sum(r.true_success for r in results)
     summary = {
         "policy": name, "object_set": args.object, "variant": args.variant, "episodes": len(results),
+        "goal_source": args.goal_source,
         "success_rate": k / len(results), "ci95": [lo, hi],
+        # the paper's Table 7: flow success (what the robot believes) vs actual success (ground truth)
+        "actual_success_rate": k_true / len(results), "actual_ci95": list(wilson_interval(k_true, len(results))),
         "mean_final_goal_distance_m": float(np.nanmean([r.goal_distance for r in results])),
         "episodes_detail": [{"seed": args.seed + i, "object": r.object_name, "steps": r.steps, "success": r.success,
-                             "goal_distance": r.goal_distance, "failure": r.failure} for i, r in enumerate(results)],
+                             "goal_distance": r.goal_distance, "true_success": r.true_success,
+                             "true_goal_distance": r.true_goal_distance, "failure": r.failure} for i, r in enumerate(results)],
     }
     (out / "run_results.json").write_text(json.dumps(summary, indent=2))
+    if args.goal_source == "registration":
+        alo, ahi = summary["actual_ci95"]
+        print(f"flow success {k}/{len(results)}, actual success {k_true}/{len(results)} (95% CI {alo:.2f}-{ahi:.2f})")
     print(f"success {k}/{len(results)} = {k / len(results):.2f} (95% CI {lo:.2f}-{hi:.2f}); "
           f"mean final goal distance {100 * summary['mean_final_goal_distance_m']:.1f} cm; wrote {out}/run_results.json")
     if args.meshcat:

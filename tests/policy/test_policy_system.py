@@ -76,3 +76,15 @@ def test_missing_checkpoint_is_a_clear_error(tmp_path):
 
     with pytest.raises(CheckpointError):
         GreedyCheckpointPolicy(tmp_path / "nothing-here")
+
+
+def test_registration_goal_flow_reports_flow_and_actual_success():
+    import dataclasses as dc
+
+    cfg, sc, eps = _episodes(1)
+    runner = PolicyRunner(ScriptedPolicy(), dc.replace(cfg, goal_source="registration"), sc)
+    res = runner.run_episode(eps[0])
+    assert res.failure == "" and res.steps >= 1
+    # Planar goals keep the orientation, so registration is unambiguous: both measures agree.
+    assert abs(res.goal_distance - res.true_goal_distance) < 0.01
+    assert res.true_success
