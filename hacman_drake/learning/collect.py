@@ -146,9 +146,18 @@ class ProcessCollector:
         return [self._expect(i) for i in range(self.num_envs)]
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:
+        self.step_async(actions)
+        return self.step_wait()
+
+    def step_async(self, actions: list[dict | None]) -> None:
+        """Send actions and return at once; collect the results with step_wait()."""
         for c, a in zip(self.conns, actions):
             if a is not None:
                 c.send(("step", a))
+        self._pending = actions
+
+    def step_wait(self) -> list[StepResult | None]:
+        actions, self._pending = self._pending, None
         out: list[StepResult | None] = []
         for i, a in enumerate(actions):
             if a is None:

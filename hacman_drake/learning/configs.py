@@ -91,6 +91,9 @@ class TrainConfig:
     log_every: int = 500
     save_buffer: bool = True  # include the replay buffer in checkpoints for exact resume
     torch_threads: int = 0  # 0 = leave torch's default
+    # Step env worker processes while the learner updates (updates then lag collection by one
+    # step). Off by default so runs reproduce the shipped curves exactly.
+    overlap_collection: bool = False
 
 
 @dataclass

@@ -181,8 +181,14 @@ class Trainer:
                 mode = "random" if self.env_steps < a.initial_steps else "explore"
                 actions, extra = self.policy.act(lobs, mode, self.rng)
                 timers["t_act"] += time.time() - t
+                overlap = cfg.train.overlap_collection and hasattr(collector, "step_async")
+                if overlap:  # envs step in their processes while the learner updates
+                    collector.step_async(actions)
+                    t = time.time()
+                    updates_since += self._updates(len(actions), acc)
+                    timers["t_update"] += time.time() - t
                 t = time.time()
-                results = collector.step(actions)
+                results = collector.step_wait() if overlap else collector.step(actions)
                 timers["t_env"] += time.time() - t
                 for i, res in enumerate(results):
                     if res.error is not None:
@@ -210,17 +216,10 @@ class Trainer:
                         lobs[i], handles[i] = nxt, nh
                     if bar is not None:
                         bar.update(1)
-                # updates: critic_updates_per_step per collected transition, once past the random phase
-                t = time.time()
-                if self.env_steps >= a.initial_steps and len(self.buffer) >= a.batch_size:
-                    self.update_credit += a.critic_updates_per_step * sum(r.error is None for r in results)
-                    while self.update_credit >= 1.0:
-                        self.update_credit -= 1.0
-                        m = self.agent.update(batch_to_tensors(self.buffer.sample(a.batch_size, self.rng), cfg, self.device))
-                        updates_since += 1
-                        for k, v in m.items():
-                            acc.setdefault(k, []).append(v)
-                timers["t_update"] += time.time() - t
+                if not overlap:
+                    t = time.time()
+                    updates_since += self._updates(sum(r.error is None for r in results), acc)
+                    timers["t_update"] += time.time() - t
                 # logging / eval / checkpoint
                 row = None
                 if self.env_steps - last_log_step >= cfg.train.log_every:
@@ -256,6 +255,21 @@ class Trainer:
                 tb.close()
         return {"env_steps": self.env_steps, "episodes": self.episodes, "best_eval_success": self.best[0],
                 "wall_s": self.elapsed_before + time.time() - self.t0, "env_errors": self.env_errors}
+
+    def _updates(self, new_transitions: int, acc: dict[str, list[float]]) -> int:
+        """critic_updates_per_step updates per new transition, once past the random phase."""
+        a = self.cfg.algo
+        if self.env_steps < a.initial_steps or len(self.buffer) < a.batch_size:
+            return 0
+        self.update_credit += a.critic_updates_per_step * new_transitions
+        done = 0
+        while self.update_credit >= 1.0:
+            self.update_credit -= 1.0
+            m = self.agent.update(batch_to_tensors(self.buffer.sample(a.batch_size, self.rng), self.cfg, self.device))
+            done += 1
+            for k, v in m.items():
+                acc.setdefault(k, []).append(v)
+        return done
 
     def _row(self, acc: dict, timers: dict | None, sps: float, updates: int) -> dict:
         mean = lambda k: (float(np.mean(acc[k])) if acc.get(k) else "")  # noqa: E731

@@ -84,3 +84,14 @@ def test_cli_train_then_eval(tmp_path, tiny_cfg, capsys):
     assert (tmp_path / "ev" / "final_distance_hist.png").stat().st_size > 1000
     assert "box" in res["per_category"]
     assert cli.main(["eval", "--checkpoint", str(tmp_path / "missing")]) == 2
+
+
+def test_overlapped_collection_with_worker_processes(tmp_path, tiny_cfg):
+    from hacman_drake.learning.configs import apply_overrides
+
+    cfg = apply_overrides(tiny_cfg, ["train.overlap_collection=true"])
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", total_steps=40, num_workers=2,
+                      processes=True, progress=False, tensorboard=False)
+    tr = Trainer(cfg, opts)
+    out = tr.run()
+    assert out["env_steps"] == 40 and tr.agent.critic_updates > 0 and len(tr.buffer) == 40
