@@ -49,19 +49,19 @@ def ball_query(
 
     Returns idx (B, m, k) and mask (B, m, k); masked-out slots point at the first neighbour.
     """
+    b, m, _ = center_bm3.shape
     n = pos_bn3.shape[1]
     k = min(k, n)
-    d2_bmn = torch.cdist(center_bm3, pos_bn3, compute_mode="donot_use_mm_for_euclid_dist").square()
+    # membership only needs d2 <= r^2, so the matmul form |c|^2 + |p|^2 - 2 c.p is good enough here
+    d2_bmn = torch.baddbmm((pos_bn3 * pos_bn3).sum(-1).unsqueeze(1), center_bm3, pos_bn3.transpose(1, 2), alpha=-2.0)
+    d2_bmn = d2_bmn + (center_bm3 * center_bm3).sum(-1, keepdim=True)
     inside_bmn = (d2_bmn <= radius * radius) & valid_bn.bool().unsqueeze(1)
-    # rank of each inside point among the inside points (index order); scatter the first k into
-    # slots 0..k-1 and everything else into a spare slot k (a cumsum + scatter, no top-k sort)
-    rank_bmn = inside_bmn.cumsum(-1) - 1
-    keep_bmn = inside_bmn & (rank_bmn < k)
-    slot_bmn = torch.where(keep_bmn, rank_bmn, torch.full_like(rank_bmn, k))
-    out = torch.zeros(*inside_bmn.shape[:2], k + 1, dtype=torch.long, device=pos_bn3.device)
-    out.scatter_(-1, slot_bmn, torch.arange(n, device=pos_bn3.device).expand_as(slot_bmn))
-    mask_bmk = torch.arange(k, device=pos_bn3.device) < keep_bmn.sum(-1, keepdim=True)
-    idx_bmk = out[..., :k]
+    # 1-based rank of each inside point in index order; write the first k into their slots
+    rank_bmn = inside_bmn.to(torch.int32).cumsum(-1, dtype=torch.int32)
+    bi, mi, ni = (inside_bmn & (rank_bmn <= k)).nonzero(as_tuple=True)
+    idx_bmk = torch.zeros(b, m, k, dtype=torch.long, device=pos_bn3.device)
+    idx_bmk[bi, mi, (rank_bmn[bi, mi, ni] - 1).long()] = ni
+    mask_bmk = torch.arange(k, device=pos_bn3.device) < rank_bmn[..., -1:]
     return torch.where(mask_bmk, idx_bmk, idx_bmk[..., :1]), mask_bmk
 
 
