@@ -38,6 +38,8 @@ def plot_critic_map(critic_map: dict, obs: dict, path: str | Path, title: str = 
         ax.set_box_aspect((1, 1, 0.5))
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
+        if k == 1:
+            ax.set_zticks([])  # top view
         if k == 0:
             ax.legend(loc="upper left", fontsize=8)
             fig.colorbar(sc, ax=ax, shrink=0.6, label="Q (critic map)")
