@@ -76,6 +76,10 @@ def test_cli_train_then_eval(tmp_path, tiny_cfg, capsys):
                    "--config", str(tmp_path / "tiny.yaml"), "--in-process", "--no-progress", "--device", "cpu"])
     assert rc == 0
     assert cli.main(["train", "--variant", "toy-planar", "--out", str(out), "--config", "cpu-small"]) == 2
+    rc = cli.main(["train", "--variant", "toy-planar", "--steps", "70", "--workers", "2", "--out", str(out),
+                   "--resume", "--in-process", "--no-progress", "--device", "cpu"])
+    assert rc == 0
+    assert json.loads((out / "checkpoints" / "latest.json").read_text())["step"] == 70
     rc = cli.main(["eval", "--checkpoint", str(out), "--episodes", "4", "--workers", "2", "--in-process",
                    "--out", str(tmp_path / "ev"), "--device", "cpu"])
     assert rc == 0
