@@ -60,11 +60,9 @@ class Batch:
 
 
 def _grad_norm(params) -> float:
-    total = torch.zeros(())
-    for p in params:
-        if p.grad is not None:
-            total = total + p.grad.detach().float().square().sum().cpu()
-    return float(total.sqrt())
+    """Global L2 norm of the gradients (one device sync, not one per tensor)."""
+    norms = [p.grad.detach().float().norm() for p in params if p.grad is not None]
+    return float(torch.stack(norms).norm()) if norms else 0.0
 
 
 class HybridTD3:
