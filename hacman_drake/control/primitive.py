@@ -40,8 +40,9 @@ class PrimitiveConfig:
     push_duration: float = 0.12
     retreat_distance: float = 0.03
     retreat_duration: float = 0.08
-    settle_duration: float = 0.20
-    # A simulator driver may end the settle early once the object is still (speeds below these).
+    # Longest settle; a simulator driver ends it early once the object is still (speeds below
+    # these), so a rocking object gets the time it needs and a resting one costs nothing.
+    settle_duration: float = 0.50
     settled_speed: float = 0.01
     settled_angular_speed: float = 0.1
     update_period: float = 0.01

@@ -111,9 +111,11 @@ class DrakeBackend:
         return st.plant.EvalBodyPoseInWorld(ctx, st.object_body).GetAsMatrix4()
 
     def set_object_pose(self, X_WO: np.ndarray) -> None:
+        """Put the object at X_WO at rest (velocity zeroed)."""
         st = self._slot.task.station
         ctx = st.plant.GetMyMutableContextFromRoot(self._slot.simulator.get_mutable_context())
         st.plant.SetFreeBodyPose(ctx, st.object_body, RigidTransform(X_WO))
+        st.plant.SetFreeBodySpatialVelocity(ctx, st.object_body, SpatialVelocity(np.zeros(3), np.zeros(3)))
 
     def render_rgb(self) -> np.ndarray | None:
         station = self._slot.task.station.diagram

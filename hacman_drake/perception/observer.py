@@ -19,7 +19,9 @@ from hacman_drake.perception.point_cloud import (
     add_point_noise,
     apply_depth_dropout,
     fixed_size_observation,
+    object_region_box,
     segment_and_downsample,
+    workspace_box,
 )
 from hacman_drake.scenario import BinBounds, CameraSpec
 from hacman_drake.station.cameras import intrinsics
@@ -50,11 +52,8 @@ class PointCloudObserver(LeafSystem):
         # The sampling seed is a parameter so an env can vary it per episode through the context.
         self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed)]))
         self._use_labels = use_labels and object_labels is not None
-        lo, hi = np.asarray(bin_bounds.lower), np.asarray(bin_bounds.upper)
-        # Background keeps the bin walls and floor around the interior; the object must be inside it.
-        self._workspace = (lo - np.array([0.05, 0.05, 0.01]), hi + np.array([0.05, 0.05, 0.0]))
-        # Without labels the object is what lies inside the bin, clear of its walls and floor.
-        self._object_region = (lo + np.array([0.01, 0.01, 0.004]), hi - np.array([0.01, 0.01, 0.0]))
+        self._workspace = workspace_box(bin_bounds.lower, bin_bounds.upper)
+        self._object_region = object_region_box(bin_bounds.lower, bin_bounds.upper)
         for c in cameras:
             self.DeclareAbstractInputPort(f"{c.name}.depth_image", AbstractValue.Make(ImageDepth32F()))
             if self._use_labels:

@@ -78,10 +78,12 @@ def voxel_downsample(points_m3: np.ndarray, voxel: float, tags_m: np.ndarray | N
     """Average the points of each voxel; a voxel keeps the tag (e.g. camera index) of its first point.
 
     Deterministic (sorted voxel keys), unlike a hash-map downsample whose order depends on insertion.
+    Cells are centred on multiples of the voxel size, so the table plane z = 0 lies mid-cell: a
+    cell boundary there would split the floor into two layers on the slightest depth noise.
     """
     if len(points_m3) == 0:
         return points_m3.reshape(0, 3), (None if tags_m is None else tags_m[:0])
-    cells = np.floor(points_m3 / voxel).astype(np.int64)
+    cells = np.floor(points_m3 / voxel + 0.5).astype(np.int64)
     cells -= cells.min(axis=0)
     dims = cells.max(axis=0) + 1
     keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel: 1-D unique is fast
@@ -117,6 +119,16 @@ def _neighbour_vote(points_m3: np.ndarray, normals_m3: np.ndarray, k: int = 10, 
         votes = np.einsum("ij,ikj->i", normals_m3, normals_m3[nbr])
         normals_m3[votes < 0.0] *= -1.0
     return normals_m3
+
+
+def workspace_box(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The crop kept as background: the bin interior grown to take in its walls and floor."""
+    return np.asarray(lower, float) - np.array([0.05, 0.05, 0.01]), np.asarray(upper, float) + np.array([0.05, 0.05, 0.0])
+
+
+def object_region_box(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Without labels the object is what lies inside the bin, clear of its walls and floor."""
+    return np.asarray(lower, float) + np.array([0.01, 0.01, 0.004]), np.asarray(upper, float) - np.array([0.01, 0.01, 0.0])
 
 
 def crop_box(points_m3: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

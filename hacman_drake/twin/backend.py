@@ -21,6 +21,7 @@ from hacman_drake.perception.point_cloud import (
     SegmentedCloud,
     fixed_size_observation,
     segment_and_downsample,
+    workspace_box,
 )
 from hacman_drake.scenario import Scenario
 from hacman_drake.station.sim_driver import PrimitiveOutcome
@@ -28,12 +29,6 @@ from hacman_drake.twin.mjcf import TwinPhysics
 from hacman_drake.twin.raycast import RayCamera
 from hacman_drake.twin.scene import scene_from_scenario
 from hacman_drake.twin.world import TwinWorld
-
-
-def workspace_box(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The Drake observer's crop: bin interior grown by 5 cm sideways and 1 cm below."""
-    lo, hi = np.asarray(scenario.bin_bounds.lower, float), np.asarray(scenario.bin_bounds.upper, float)
-    return lo - np.array([0.05, 0.05, 0.01]), hi + np.array([0.05, 0.05, 0.0])
 
 
 class MujocoBackend:
@@ -53,7 +48,7 @@ class MujocoBackend:
         self._worlds: dict[str, TwinWorld] = {}
         self._world: TwinWorld | None = None
         self._cameras = [RayCamera.from_spec(c) for c in scenario.cameras]
-        self._workspace = workspace_box(scenario)
+        self._workspace = workspace_box(scenario.bin_bounds.lower, scenario.bin_bounds.upper)
         self._seed = 0
         self.timing = {"physics": 0.0, "rendering": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
 

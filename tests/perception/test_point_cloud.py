@@ -8,9 +8,10 @@ VOXEL = 0.005
 
 def test_voxel_downsample_keeps_one_point_per_cell():
     rng = np.random.default_rng(0)
-    pts = rng.uniform(0.0, 0.05, size=(20000, 3))
+    # Cells are centred on multiples of the voxel: [-2.5 mm, 47.5 mm) spans exactly 10 per axis.
+    pts = rng.uniform(-0.5 * VOXEL, 0.05 - 0.5 * VOXEL, size=(20000, 3))
     out, _ = voxel_downsample(pts, VOXEL)
-    cells = np.floor(out / VOXEL).astype(int)
+    cells = np.floor(out / VOXEL + 0.5).astype(int)
     assert len(np.unique(cells, axis=0)) == len(out)  # centroids stay in their cell
     assert len(out) == 1000  # 10 x 10 x 10 cells, all hit by 20k points
     d = np.linalg.norm(out[:, None] - out[None], axis=-1) + np.eye(len(out))
@@ -36,7 +37,7 @@ def test_cube_cloud_extents_normals_and_mask(task_sim):
     assert outward.mean() > 0.97
     np.testing.assert_allclose(np.linalg.norm(cloud.object_normals_m3, axis=1), 1.0, atol=1e-6)
     # Object voxel spacing at 5 mm: one point per 5 mm cell.
-    cells = np.floor(P / VOXEL).astype(int)
+    cells = np.floor(P / VOXEL + 0.5).astype(int)
     assert len(np.unique(cells, axis=0)) == len(P)
     # Background excludes the cube: no background point inside the box.
     B = cloud.background_points_m3
