@@ -47,9 +47,16 @@ class Peers:
         self.lcm.Publish(self.hw.status_channel, encode_status(self.pose, utime).encode())
 
 
-def _hardware_task(lcm, scenario):
+def _hardware_loop(scenario, goal_points):
+    """The hardware task diagram on an in-memory LCM, goal cloud given, one decision allowed."""
+    lcm = DrakeLcm("memq://")
     prim = PrimitiveConfig(precontact_mode="move", transit_duration=1.0)
-    return MakeTaskDiagram(scenario, primitive=prim, policy=ScriptedPolicy(), hardware=True, lcm=lcm)
+    task = MakeTaskDiagram(scenario, primitive=prim, policy=ScriptedPolicy(), hardware=True, lcm=lcm)
+    sim = Simulator(task.diagram)
+    root = sim.get_mutable_context()
+    task.diagram.GetInputPort("goal_cloud").FixValue(root, goal_points)
+    task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), 1)
+    return lcm, task, sim, root
 
 
 def _run(sim, peers, duration, dt=0.02, **publish_kw):
@@ -64,12 +71,7 @@ def test_one_policy_decision_comes_out_over_lcm(task_sim):
     scenario = Scenario()
     depth, _ = _rendered(task_sim, (0.0, 0.0, 0.03))
     _, goal_points = _rendered(task_sim, (0.08, 0.0, 0.03))
-    lcm = DrakeLcm("memq://")
-    task = _hardware_task(lcm, scenario)
-    sim = Simulator(task.diagram)
-    root = sim.get_mutable_context()
-    task.diagram.GetInputPort("goal_cloud").FixValue(root, goal_points)
-    task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), 1)
+    lcm, task, sim, root = _hardware_loop(scenario, goal_points)
     peers = Peers(lcm, scenario, depth)
     _run(sim, peers, 0.3)
     assert int(task.diagram.GetOutputPort("policy.decisions").Eval(root)[0]) == 1
@@ -92,12 +94,7 @@ def test_one_policy_decision_comes_out_over_lcm(task_sim):
 def test_bad_images_make_no_decision_and_no_motion(task_sim):
     scenario = Scenario()
     depth, goal_points = _rendered(task_sim, (0.0, 0.0, 0.03))
-    lcm = DrakeLcm("memq://")
-    task = _hardware_task(lcm, scenario)
-    sim = Simulator(task.diagram)
-    root = sim.get_mutable_context()
-    task.diagram.GetInputPort("goal_cloud").FixValue(root, goal_points)
-    task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), 1)
+    lcm, task, sim, root = _hardware_loop(scenario, goal_points)
     wrong_size = {k: v[:-1, :-1] for k, v in depth.items()}
     peers = Peers(lcm, scenario, wrong_size)
     _run(sim, peers, 0.2)
