@@ -15,10 +15,10 @@ flatness: 1.0
 volume_m3: 0.0
 drops:
   n: 100
-  seed: 0
+  seed: 2613022947
   unstable: 0
   unstable_fraction: 0.0
-  settle_s: 2.0
+  settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.44999999999999996
+  median_settle_time_s: 0.24999999999999994
 generator: {}

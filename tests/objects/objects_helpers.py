@@ -1,9 +1,8 @@
-"""Shared helpers for the object-set tests."""
+"""Shared helpers for the object-set tests (imported by name: tests/ has no packages)."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -22,6 +21,3 @@ def cube_face_up(q: np.ndarray, tol: float = 1e-3) -> tuple[int, int] | None:
     return (k, int(np.sign(up[k]))) if abs(up[k]) > 1 - tol else None
 
 
-@pytest.fixture
-def quat_matrix():
-    return quat_to_matrix

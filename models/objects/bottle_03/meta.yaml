@@ -1,0 +1,26 @@
+name: bottle_03
+category: bottle
+cylindrical: true
+source: procedural
+sdf: sdf/objects/bottle_03.sdf
+mass_kg: 0.034269
+extent_m:
+- 0.034781
+- 0.034781
+- 0.1
+convex_pieces: 2
+volume_error: 0.00745
+decomposition: coacd
+flatness: 1.0
+volume_m3: 6.853775e-05
+drops:
+  n: 100
+  seed: 4021307011
+  unstable: 0
+  unstable_fraction: 0.0
+  settle_s: 2.5
+  time_step_s: 0.002
+  median_settle_time_s: 0.4000000000000001
+generator:
+  family: bottle
+  seed: 3983356409

@@ -1,0 +1,103 @@
+"""Drop tests: deterministic, physical resting poses, and every object rests stably on a table."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from hacman_drake.objects.dataset import load_object_set, object_dirs
+from hacman_drake.objects.stability import DropRig
+from objects_helpers import cube_face_up
+
+
+def _rests(rig: DropRig, pose: np.ndarray, seconds: float = 1.0) -> float:
+    """Place the object in a cached stable pose on the table; return how far it moved (m)."""
+    q, p = pose[:4], pose[4:].copy()
+    p[2] += 0.0005  # released just above its recorded resting height
+    from pydrake.math import RigidTransform
+    from pydrake.common.eigen_geometry import Quaternion
+
+    rig.context.SetTimeStateAndParametersFrom(rig.default_state)
+    rig.plant.SetFreeBodyPose(rig.plant_context, rig.body, RigidTransform(Quaternion(q), p))
+    rig.simulator.Initialize()
+    rig.simulator.AdvanceTo(seconds)
+    X = rig.body.EvalPoseInWorld(rig.plant_context)
+    V = rig.body.EvalSpatialVelocityInWorld(rig.plant_context)
+    assert np.linalg.norm(V.translational()) < 0.01
+    return float(np.linalg.norm(X.translation() - p))
+
+
+def test_drops_are_deterministic_and_cube_lands_on_faces():
+    (cube,) = load_object_set("single-cube")
+    rig = DropRig(cube.sdf_path)
+    a, b = rig.run(12, seed=5), rig.run(12, seed=5)
+    assert np.array_equal(a.poses, b.poses) and a.stable.all()
+    faces = Counter(cube_face_up(q) for q in a.stable_poses()[:, :4])
+    assert None not in faces and len(faces) >= 3  # 12 seeded drops reach several of the 6 faces
+    assert np.allclose(a.poses[:, 6], 0.03, atol=1e-3)
+
+
+def _check_rests(name: str, n_poses: int) -> None:
+    (spec,) = load_object_set(name)
+    rig = DropRig(spec.sdf_path)
+    idx = np.linspace(0, len(spec.stable_poses) - 1, n_poses).round().astype(int)
+    for i in idx:
+        moved = _rests(rig, spec.stable_poses[i])
+        assert moved < 0.005, (name, i, moved)
+
+
+@pytest.mark.parametrize("name", ["cube", "mug_00", "box_01", "pipe_00"])
+def test_sample_objects_rest_stably(name):
+    if name not in object_dirs():
+        pytest.skip(f"{name} not in the checked-in set")
+    _check_rests(name, 2)
+
+
+@pytest.mark.slow
+def test_every_object_rests_stably_in_its_stable_poses():
+    for name in object_dirs():
+        _check_rests(name, 3)
+
+
+def _rests_in_station(name: str, n_poses: int, seconds: float = 1.0) -> None:
+    """The object in the station (table, bin, gripper, cameras; its plant settings) stays put."""
+    station_mod = pytest.importorskip("hacman_drake.station.builder")
+    from hacman_drake.scenario import Scenario
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RigidTransform
+    from pydrake.systems.analysis import Simulator
+
+    (spec,) = load_object_set(name)
+    station = station_mod.MakeStation(Scenario(object_sdf=str(spec.sdf_path)))
+    sim = Simulator(station.diagram)
+    ctx = sim.get_mutable_context()
+    plant_ctx = station.plant.GetMyMutableContextFromRoot(ctx)
+    home = np.asarray(station.scenario.gripper_home, float)  # gripper parked above the bin, holding still
+    station.plant.SetPositions(plant_ctx, station.gripper, home)
+    station.diagram.GetInputPort("gripper.desired_state").FixValue(ctx, np.concatenate([home, np.zeros(6)]))
+    start = ctx.Clone()
+    for i in np.linspace(0, len(spec.stable_poses) - 1, n_poses).round().astype(int):
+        ctx.SetTimeStateAndParametersFrom(start)
+        q, p = spec.stable_poses[i, :4], spec.stable_poses[i, 4:].copy()
+        p[2] += 0.0005
+        station.plant.SetFreeBodyPose(plant_ctx, station.object_body, RigidTransform(Quaternion(q), p))
+        sim.Initialize()
+        sim.AdvanceTo(seconds)
+        X = station.object_body.EvalPoseInWorld(plant_ctx)
+        moved = float(np.linalg.norm(X.translation() - p))
+        assert moved < 0.005, (name, int(i), moved)
+
+
+def test_cube_and_a_mesh_object_rest_in_the_station():
+    _rests_in_station("cube", 2)
+    mesh_objects = [n for n in object_dirs() if n != "cube"]
+    if mesh_objects:
+        _rests_in_station(mesh_objects[0], 2)
+
+
+@pytest.mark.slow
+def test_every_object_rests_in_the_station():
+    for name in object_dirs():
+        _rests_in_station(name, 3)
