@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +26,7 @@ from hacman_drake.objects.assets import (
 from hacman_drake.objects.dataset import SINGLE_CUBE, SPLIT_FILE, SPLITS, object_dirs
 from hacman_drake.objects.families import FAMILIES, generate
 from hacman_drake.objects.mesh_pipeline import MeshError
+from hacman_drake.objects.stability import SimulationDiverged
 from hacman_drake.objects.stable_poses import OBJECTS_DIR, ObjectMeta, record_drops, repo_relative
 
 REPORT_FILE = OBJECTS_DIR / "filter_report.yaml"
@@ -87,6 +88,9 @@ def _run_job(args: tuple[Job, Path, BuildConfig]) -> dict:
             generator={"family": job.category, "seed": job.instance_seed}, rgba=job.rgba,
             drops=cfg.drops, drop_seed=job.drop_seed, skip_drops_if_flat=cfg.max_flatness,
         )
+    except SimulationDiverged as err:  # a contact artifact, as A.1's filter means: drop the object
+        row.update(status="filtered", reason=f"diverged: {err}")
+        return row
     except (MeshError, ValueError, RuntimeError) as err:
         row.update(status="error", reason=str(err))
         return row
@@ -203,6 +207,7 @@ def build(cfg: BuildConfig, progress: bool = True) -> dict:
         "kept": len(kept),
         "filtered_flat": sum(r.get("reason", "").startswith("flat") for r in rows),
         "filtered_unstable": sum(r.get("reason", "").startswith("unstable") for r in rows),
+        "filtered_diverged": sum(r.get("reason", "").startswith("diverged") for r in rows),
         "errors": sum(r["status"] == "error" for r in rows),
         "split_sizes": {k: len(v) for k, v in split.items()},
         "build_seconds": round(seconds, 1),
@@ -216,7 +221,8 @@ def build(cfg: BuildConfig, progress: bool = True) -> dict:
 def summary_lines(report: dict) -> list[str]:
     lines = [
         f"generated {report['generated']}, kept {report['kept']}, filtered {report['filtered_flat']} flat + "
-        f"{report['filtered_unstable']} unstable, {report['errors']} errors; "
+        f"{report['filtered_unstable']} unstable + {report.get('filtered_diverged', 0)} diverged, "
+        f"{report['errors']} errors; "
         f"{report['drops_per_object']} drops/object; {report['build_seconds']} s",
         "split: " + ", ".join(f"{k} {v}" for k, v in report["split_sizes"].items()),
     ]
@@ -225,5 +231,3 @@ def summary_lines(report: dict) -> list[str]:
             lines.append(f"  {r['status']:8s} {r['name']:18s} {r['reason']}")
     return lines
 
-
-__all__ = ["BuildConfig", "build", "summary_lines", "make_split", "plan", "asdict"]

@@ -59,6 +59,10 @@ class DropResult:
         return p
 
 
+class SimulationDiverged(RuntimeError):
+    """A drop whose simulation produced non-finite state: an unusable contact artifact."""
+
+
 def random_quaternion(rng: np.random.Generator) -> np.ndarray:
     """Uniform on SO(3) (normalised 4D Gaussian), wxyz with qw >= 0."""
     q = rng.normal(size=4)
@@ -159,11 +163,16 @@ class DropRig:
     def run(self, n: int, seed: int) -> DropResult:
         rng = np.random.default_rng(seed)
         poses, stable, times = [], [], []
-        for _ in range(n):
+        for i in range(n):
             q = random_quaternion(rng)
             xy = rng.uniform(-self.cfg.xy_jitter_m, self.cfg.xy_jitter_m, 2)
             z = self.radius_m + rng.uniform(*self.cfg.drop_clearance_m)
-            pose, ok, ts = self.drop(q, np.array([xy[0], xy[1], z]))
+            try:
+                pose, ok, ts = self.drop(q, np.array([xy[0], xy[1], z]))
+            except RuntimeError as err:  # Drake reports NaN poses as RuntimeError
+                if "non-finite" not in str(err):
+                    raise
+                raise SimulationDiverged(f"drop {i + 1}/{n} diverged (non-finite pose)") from None
             poses.append(pose)
             stable.append(ok)
             times.append(ts)

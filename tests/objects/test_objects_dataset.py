@@ -106,3 +106,21 @@ def test_scaled_sdf_scales_mass_inertia_and_geometry(tmp_path, which):
     rig0, rig1 = DropRig(spec.sdf_path), DropRig(out)
     assert np.allclose(rig1.extent_m, s * rig0.extent_m, rtol=1e-4)
     assert len(rig1.plant.GetCollisionGeometriesForBody(rig1.body)) == spec.convex_pieces
+
+
+def test_split_and_shapes_are_reproducible_from_the_seed():
+    from hacman_drake.objects.build import BuildConfig, make_split, plan
+    from hacman_drake.objects.families import generate
+    from hacman_drake.objects.mesh_pipeline import MeshConfig, prepare
+    from hacman_drake.objects.stable_poses import OBJECTS_DIR, ObjectMeta
+
+    recorded = yaml.safe_load(SPLIT_FILE.read_text())
+    splits = recorded["splits"]
+    kept = {n: ObjectMeta.load(OBJECTS_DIR / n) for s in splits.values() for n in s}
+    assert make_split(kept, BuildConfig(seed=recorded["seed"])) == splits
+    jobs = {j.name: j for j in plan(BuildConfig(seed=recorded["seed"]))}
+    for name in ("mug_02", "arch_00", "prism_00"):
+        meta = kept[name]
+        assert meta.generator == {"family": meta.category, "seed": jobs[name].instance_seed}
+        solid = prepare(generate(meta.category, meta.generator["seed"]), MeshConfig(), name)
+        assert np.isclose(solid.volume, meta.volume_m3, rtol=1e-4)

@@ -13,9 +13,12 @@ from objects_helpers import cube_face_up
 
 
 def _rests(rig: DropRig, pose: np.ndarray, seconds: float = 1.0) -> float:
-    """Place the object in a cached stable pose on the table; return how far it moved (m)."""
+    """Place the object in a cached stable pose on the table; return how far it moved (m).
+
+    Placed at exactly the recorded pose: that is the rig's contact equilibrium, so an object in
+    neutral equilibrium (a cylinder on its side) gets no kick to roll away on.
+    """
     q, p = pose[:4], pose[4:].copy()
-    p[2] += 0.0005  # released just above its recorded resting height
     from pydrake.math import RigidTransform
     from pydrake.common.eigen_geometry import Quaternion
 
@@ -25,7 +28,7 @@ def _rests(rig: DropRig, pose: np.ndarray, seconds: float = 1.0) -> float:
     rig.simulator.AdvanceTo(seconds)
     X = rig.body.EvalPoseInWorld(rig.plant_context)
     V = rig.body.EvalSpatialVelocityInWorld(rig.plant_context)
-    assert np.linalg.norm(V.translational()) < 0.01
+    assert np.linalg.norm(V.translational()) < 0.005
     return float(np.linalg.norm(X.translation() - p))
 
 
@@ -45,7 +48,7 @@ def _check_rests(name: str, n_poses: int) -> None:
     idx = np.linspace(0, len(spec.stable_poses) - 1, n_poses).round().astype(int)
     for i in idx:
         moved = _rests(rig, spec.stable_poses[i])
-        assert moved < 0.005, (name, i, moved)
+        assert moved < 0.002, (name, int(i), moved)
 
 
 @pytest.mark.parametrize("name", ["cube", "mug_00", "box_01", "pipe_00"])
@@ -55,10 +58,20 @@ def test_sample_objects_rest_stably(name):
     _check_rests(name, 2)
 
 
+def _collect(check, n_poses: int) -> list[str]:
+    failures = []
+    for name in object_dirs():
+        try:
+            check(name, n_poses)
+        except AssertionError as err:
+            failures.append(f"{name}: {err}")
+    return failures
+
+
 @pytest.mark.slow
 def test_every_object_rests_stably_in_its_stable_poses():
-    for name in object_dirs():
-        _check_rests(name, 3)
+    failures = _collect(_check_rests, 3)
+    assert not failures, "\n".join(failures)
 
 
 def _rests_in_station(name: str, n_poses: int, seconds: float = 1.0) -> None:
@@ -87,7 +100,7 @@ def _rests_in_station(name: str, n_poses: int, seconds: float = 1.0) -> None:
         sim.AdvanceTo(seconds)
         X = station.object_body.EvalPoseInWorld(plant_ctx)
         moved = float(np.linalg.norm(X.translation() - p))
-        assert moved < 0.005, (name, int(i), moved)
+        assert moved < 0.005, (name, int(i), round(moved, 4))
 
 
 def test_cube_and_a_mesh_object_rest_in_the_station():
@@ -99,5 +112,5 @@ def test_cube_and_a_mesh_object_rest_in_the_station():
 
 @pytest.mark.slow
 def test_every_object_rests_in_the_station():
-    for name in object_dirs():
-        _rests_in_station(name, 3)
+    failures = _collect(_rests_in_station, 3)
+    assert not failures, f"{len(failures)} objects move in the station:\n" + "\n".join(failures)
