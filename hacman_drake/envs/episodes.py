@@ -17,10 +17,35 @@ from hacman_drake.scenario import BinBounds
 
 @dc.dataclass
 class Episode:
-    spec: object  # objects.dataset.ObjectSpec
+    spec: object  # objects.dataset.ObjectSpec (already scaled when size randomisation is on)
     sampling_seed: int  # seeds the observer's point sampling
     X_WO0: np.ndarray  # initial object pose (4x4)
     X_WG: np.ndarray  # goal pose (4x4)
+    scale: float = 1.0
+
+
+def scale_levels(scale_range: tuple[float, float], bins: int) -> np.ndarray:
+    """The discrete sizes an env may draw: every level is one diagram, built once and cached."""
+    lo, hi = scale_range
+    return np.array([lo]) if hi <= lo or bins <= 1 else np.linspace(lo, hi, bins)
+
+
+def scaled_spec(spec, scale: float, cache_dir):
+    """`spec` at `scale`: its SDF rewritten with <scale> (no re-decomposition), stable poses lifted."""
+    if scale == 1.0:
+        return spec
+    from hacman_drake.objects.dataset import scaled_sdf
+
+    poses = np.array(spec.stable_poses, float)
+    poses[:, 4:7] *= scale  # the geometry scales about the link origin
+    return dc.replace(
+        spec,
+        name=f"{spec.name}@{scale:.3f}",
+        sdf_path=scaled_sdf(spec, scale, cache_dir),
+        stable_poses=poses,
+        extent_m=np.asarray(spec.extent_m) * scale,
+        mass_kg=spec.mass_kg * scale**3,
+    )
 
 
 def pose7_to_matrix(pose7: np.ndarray) -> np.ndarray:
@@ -50,18 +75,23 @@ def random_placement(poses: np.ndarray, bounds: BinBounds, margin: float, rng: n
 
 
 def sample_episode(objects: list, task: str, bounds: BinBounds, placement_margin: float, planar_goal_range: float,
-                   rng: np.random.Generator) -> Episode:
+                   rng: np.random.Generator, scales: np.ndarray | None = None, scale_cache_dir=None) -> Episode:
     """planar: fixed start at the bin centre, goal a planar translation; 6d-fixed-init: fixed start,
-    random stable goal; 6d: random stable start and goal."""
+    random stable goal; 6d: random stable start and goal. With several `scales`, the object's size
+    is drawn among them (Appendix A.1's [0.8, 1.2] randomisation)."""
     spec = objects[int(rng.integers(len(objects)))] if len(objects) > 1 else objects[0]
     sampling_seed = int(rng.integers(2**31))
+    scale = 1.0
+    if scales is not None and len(scales) > 1:
+        scale = float(scales[int(rng.integers(len(scales)))])
+        spec = scaled_spec(spec, scale, scale_cache_dir)
     poses = np.asarray(spec.stable_poses, float)
     centre = np.zeros(2)
     if task == "planar":
         X0 = place(poses[0], centre, 0.0)
         XG = place(poses[0], rng.uniform(-planar_goal_range, planar_goal_range, 2), 0.0)
-        return Episode(spec, sampling_seed, X0, XG)
+        return Episode(spec, sampling_seed, X0, XG, scale)
     XG = random_placement(poses, bounds, placement_margin, rng)
     if task == "6d-fixed-init":
-        return Episode(spec, sampling_seed, place(poses[0], centre, 0.0), XG)
-    return Episode(spec, sampling_seed, random_placement(poses, bounds, placement_margin, rng), XG)
+        return Episode(spec, sampling_seed, place(poses[0], centre, 0.0), XG, scale)
+    return Episode(spec, sampling_seed, random_placement(poses, bounds, placement_margin, rng), XG, scale)

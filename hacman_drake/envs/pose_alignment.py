@@ -8,13 +8,14 @@ perception. Diagrams are built once per object per process and reset restores a 
 from __future__ import annotations
 
 import dataclasses as dc
+import tempfile
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs.backend import Backend
-from hacman_drake.envs.episodes import sample_episode
+from hacman_drake.envs.episodes import sample_episode, scale_levels
 from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
 from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
 from hacman_drake.perception.point_cloud import PerceptionConfig
@@ -38,6 +39,10 @@ class PoseAlignmentConfig:
     placement_margin: float = 0.07
     # Planar goals: a random translation of at most this much per axis from the bin centre.
     planar_goal_range: float = 0.12
+    # Size randomisation (all-objects variants: [0.8, 1.2]), quantised to `size_scale_bins` levels
+    # so each worker builds at most that many diagrams per object.
+    size_scale_range: tuple[float, float] = (1.0, 1.0)
+    size_scale_bins: int = 5
     # How long the object settles after it is placed at a stable pose, simulated seconds.
     reset_settle: float = 0.25
     # The object counts as out of the bin when its origin leaves the bin interior by this much.
@@ -82,6 +87,7 @@ class PoseAlignmentEnv(gym.Env):
         self.action_space = action_space(n, self.config.perception.num_object_points)
         self.backend: Backend = _make_backend(self.config, self.scenario, meshcat)
         self._spec = None
+        self._scale = 1.0
         self._obs: dict[str, np.ndarray] | None = None
         self._X_WG = np.eye(4)
         self._steps = 0
@@ -90,6 +96,8 @@ class PoseAlignmentEnv(gym.Env):
         self._goal_cloud: np.ndarray | None = None
         self._true_flow = np.zeros((n, 3), np.float32)
         self._registration = None
+        self._scales = scale_levels(tuple(self.config.size_scale_range), self.config.size_scale_bins)
+        self._scale_dir = tempfile.mkdtemp(prefix="hacman_scaled_") if len(self._scales) > 1 else None
 
     @property
     def timing(self) -> dict:
@@ -103,9 +111,11 @@ class PoseAlignmentEnv(gym.Env):
         super().reset(seed=seed)
         cfg = self.config
         episode = sample_episode(
-            self._objects, cfg.task, self.scenario.bin_bounds, cfg.placement_margin, cfg.planar_goal_range, self.np_random
+            self._objects, cfg.task, self.scenario.bin_bounds, cfg.placement_margin, cfg.planar_goal_range, self.np_random,
+            scales=self._scales, scale_cache_dir=self._scale_dir,
         )
         self._spec, sampling_seed, X_WO0, self._X_WG = episode.spec, episode.sampling_seed, episode.X_WO0, episode.X_WG
+        self._scale = episode.scale
         self.backend.load_object(self._spec)
         self._goal_cloud = None
         if self.config.goal_source == "registration":
@@ -212,6 +222,7 @@ class PoseAlignmentEnv(gym.Env):
             "execution_note": reason,
             "object_name": self._spec.name,
             "object_category": self._spec.category,
+            "object_scale": self._scale,
             "object_points": int((obs["object_mask"] > 0.5).sum()),
             "steps": self._steps,
             "failure": "",
@@ -245,7 +256,7 @@ VARIANT_CONFIGS = {
     "single-planar": dict(task="planar", object_set="single-cube"),
     "single-6d-fixed-init": dict(task="6d-fixed-init", object_set="single-cube"),
     "single-6d": dict(task="6d", object_set="single-cube"),
-    "all-6d": dict(task="6d", object_set="all"),
+    "all-6d": dict(task="6d", object_set="all", size_scale_range=(0.8, 1.2)),
 }
 
 

@@ -91,3 +91,17 @@ def test_six_d_variant_samples_goals_in_the_bin():
         p = e.unwrapped.goal_pose[:3, 3]
         assert np.all(np.abs(p[:2]) < 0.2) and info["object_points"] > 50
     e.close()
+
+
+def test_size_randomisation_scales_the_observed_object():
+    e = make_env("single-6d", seed=0, size_scale_range=(0.8, 1.2), size_scale_bins=3)
+    seen = {}
+    for seed in range(8):
+        obs, info = e.reset(seed=seed)
+        obj = obs["object_mask"] > 0.5
+        top = obs["points"][obj][:, 2].max()  # a resting cube's top face: its edge length
+        seen.setdefault(info["object_scale"], []).append(top)
+    assert set(seen) <= {0.8, 1.0, 1.2} and len(seen) >= 2
+    for scale, tops in seen.items():
+        np.testing.assert_allclose(tops, 0.06 * scale, atol=0.006)
+    e.close()
