@@ -8,11 +8,13 @@ perception. Diagrams are built once per object per process and reset restores a 
 from __future__ import annotations
 
 import dataclasses as dc
+import shutil
 import tempfile
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs.backend import Backend
 from hacman_drake.envs.episodes import sample_episode, scale_levels
@@ -119,7 +121,7 @@ class PoseAlignmentEnv(gym.Env):
         self.backend.load_object(self._spec)
         self._goal_cloud = None
         if self.config.goal_source == "registration":
-            self._goal_cloud = self._record_goal_cloud(X_WO0, sampling_seed)
+            self._goal_cloud = self._record_goal_cloud(sampling_seed)
         self.backend.reset(X_WO0, sampling_seed)
         self._steps = 0
         obs = self._observe()
@@ -156,6 +158,12 @@ class PoseAlignmentEnv(gym.Env):
         truncated = bool(not terminated and self._steps >= self.config.max_steps)
         return obs, float(reward), terminated, truncated, info
 
+    def close(self) -> None:
+        if self._scale_dir is not None:  # the scaled SDF copies written for size randomisation
+            shutil.rmtree(self._scale_dir, ignore_errors=True)
+            self._scale_dir = None
+        super().close()
+
     def render(self):
         if self.render_mode != "rgb_array" or self._spec is None:
             return None
@@ -178,7 +186,7 @@ class PoseAlignmentEnv(gym.Env):
     def simulator(self):
         return getattr(self.backend, "simulator", None)
 
-    def _record_goal_cloud(self, X_WO0: np.ndarray, sampling_seed: int) -> np.ndarray:
+    def _record_goal_cloud(self, sampling_seed: int) -> np.ndarray:
         """The goal cloud a real setup would record: the object observed at rest in its goal pose."""
         self.backend.reset(self._X_WG, sampling_seed)
         obs = self.backend.observe()
