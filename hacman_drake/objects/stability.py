@@ -32,9 +32,9 @@ class DropConfig:
     contact_approximation: str = "sap"
     settle_s: float = 2.5  # unstable if not still by then (sim seconds)
     check_every_s: float = 0.05
-    still_for_s: float = 0.3  # still = pose within the tolerances below over this window
-    max_drift_m: float = 0.001  # displacement, not velocity: contact chatter is not motion
-    max_drift_rad: float = 0.02
+    still_for_s: float = 0.5  # still = pose within the tolerances below over this window
+    max_drift_m: float = 0.0005  # displacement, not velocity: contact chatter is not motion (1 mm/s)
+    max_drift_rad: float = 0.01
     drop_clearance_m: tuple[float, float] = (0.005, 0.05)  # gap under the lowest possible point
     xy_jitter_m: float = 0.02
     table_half_m: float = 0.5

@@ -9,13 +9,14 @@ generated: 75
 kept: 69
 filtered_flat: 5
 filtered_unstable: 0
-errors: 1
+filtered_diverged: 1
+errors: 0
 split_sizes:
   train: 32
   unseen-instance: 7
   unseen-category: 5
   reserve: 25
-build_seconds: 2339.1
+build_seconds: 2501.0
 workers: 2
 objects:
 - name: box_00
@@ -26,7 +27,7 @@ objects:
   decomposition: convex
   drops: 0
   unstable_fraction: null
-  seconds: 0.06
+  seconds: 0.05
   status: filtered
   reason: 'flat: extent ratio 1.80 > 1.5'
 - name: box_01
@@ -37,7 +38,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 27.92
+  seconds: 26.11
   status: kept
   reason: ''
 - name: box_02
@@ -48,7 +49,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 28.59
+  seconds: 26.89
   status: kept
   reason: ''
 - name: box_03
@@ -59,7 +60,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 35.54
+  seconds: 23.73
   status: kept
   reason: ''
 - name: box_04
@@ -70,7 +71,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 34.42
+  seconds: 22.97
   status: kept
   reason: ''
 - name: cylinder_00
@@ -81,7 +82,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 138.75
+  seconds: 102.31
   status: kept
   reason: ''
 - name: cylinder_01
@@ -92,7 +93,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 143.39
+  seconds: 107.7
   status: kept
   reason: ''
 - name: cylinder_02
@@ -103,7 +104,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 113.44
+  seconds: 118.56
   status: kept
   reason: ''
 - name: cylinder_03
@@ -114,7 +115,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 99.42
+  seconds: 105.61
   status: kept
   reason: ''
 - name: cylinder_04
@@ -125,7 +126,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 84.7
+  seconds: 82.56
   status: kept
   reason: ''
 - name: can_00
@@ -136,7 +137,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 100.28
+  seconds: 163.82
   status: kept
   reason: ''
 - name: can_01
@@ -147,7 +148,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 121.12
+  seconds: 186.32
   status: kept
   reason: ''
 - name: can_02
@@ -158,7 +159,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 140.71
+  seconds: 167.31
   status: kept
   reason: ''
 - name: can_03
@@ -168,8 +169,8 @@ objects:
   volume_error: 0.0009
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.06
-  seconds: 143.89
+  unstable_fraction: 0.09
+  seconds: 139.39
   status: kept
   reason: ''
 - name: can_04
@@ -180,7 +181,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 124.2
+  seconds: 132.62
   status: kept
   reason: ''
 - name: bottle_00
@@ -191,7 +192,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 81.28
+  seconds: 90.37
   status: kept
   reason: ''
 - name: bottle_01
@@ -202,7 +203,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 66.64
+  seconds: 72.87
   status: kept
   reason: ''
 - name: bottle_02
@@ -213,7 +214,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 58.06
+  seconds: 70.55
   status: kept
   reason: ''
 - name: bottle_03
@@ -224,7 +225,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 61.06
+  seconds: 77.0
   status: kept
   reason: ''
 - name: bottle_04
@@ -235,7 +236,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 57.6
+  seconds: 78.9
   status: kept
   reason: ''
 - name: mug_00
@@ -246,7 +247,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 103.06
+  seconds: 96.28
   status: kept
   reason: ''
 - name: mug_01
@@ -257,7 +258,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 127.5
+  seconds: 105.33
   status: kept
   reason: ''
 - name: mug_02
@@ -268,7 +269,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 145.49
+  seconds: 105.18
   status: kept
   reason: ''
 - name: mug_03
@@ -279,7 +280,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 133.08
+  seconds: 101.58
   status: kept
   reason: ''
 - name: mug_04
@@ -290,7 +291,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 95.25
+  seconds: 99.0
   status: kept
   reason: ''
 - name: bowl_00
@@ -301,7 +302,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 102.17
+  seconds: 125.24
   status: kept
   reason: ''
 - name: bowl_01
@@ -312,7 +313,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 108.16
+  seconds: 120.71
   status: kept
   reason: ''
 - name: bowl_02
@@ -323,7 +324,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 128.21
+  seconds: 117.51
   status: kept
   reason: ''
 - name: bowl_03
@@ -334,7 +335,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 130.07
+  seconds: 112.13
   status: kept
   reason: ''
 - name: bowl_04
@@ -345,7 +346,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 108.64
+  seconds: 115.03
   status: kept
   reason: ''
 - name: frustum_00
@@ -356,7 +357,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 46.76
+  seconds: 59.93
   status: kept
   reason: ''
 - name: frustum_01
@@ -367,7 +368,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 33.95
+  seconds: 65.78
   status: kept
   reason: ''
 - name: frustum_02
@@ -378,7 +379,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 35.66
+  seconds: 67.94
   status: kept
   reason: ''
 - name: frustum_03
@@ -389,7 +390,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 39.14
+  seconds: 79.82
   status: kept
   reason: ''
 - name: frustum_04
@@ -400,7 +401,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 36.87
+  seconds: 69.69
   status: kept
   reason: ''
 - name: l_hook_00
@@ -411,7 +412,7 @@ objects:
   decomposition: coacd
   drops: 0
   unstable_fraction: null
-  seconds: 0.79
+  seconds: 1.1
   status: filtered
   reason: 'flat: extent ratio 1.58 > 1.5'
 - name: l_hook_01
@@ -422,7 +423,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 21.86
+  seconds: 37.18
   status: kept
   reason: ''
 - name: l_hook_02
@@ -433,7 +434,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 28.38
+  seconds: 44.59
   status: kept
   reason: ''
 - name: l_hook_03
@@ -444,7 +445,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 20.54
+  seconds: 29.3
   status: kept
   reason: ''
 - name: l_hook_04
@@ -455,7 +456,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 20.74
+  seconds: 32.35
   status: kept
   reason: ''
 - name: arch_00
@@ -466,7 +467,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.02
-  seconds: 42.08
+  seconds: 63.8
   status: kept
   reason: ''
 - name: arch_01
@@ -477,7 +478,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 23.99
+  seconds: 34.87
   status: kept
   reason: ''
 - name: arch_02
@@ -488,7 +489,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 43.81
+  seconds: 62.0
   status: kept
   reason: ''
 - name: arch_03
@@ -499,7 +500,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 21.23
+  seconds: 31.21
   status: kept
   reason: ''
 - name: arch_04
@@ -510,14 +511,13 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 33.04
+  seconds: 38.31
   status: kept
   reason: ''
 - name: notched_block_00
   category: notched_block
-  status: error
-  reason: SceneGraph encountered a non-finite value (e.g., NaN or infinity) on a pose
-    input port. It came from the input associated with source id 167984 and name 'plant'.
+  status: filtered
+  reason: 'diverged: drop 26/100 diverged (non-finite pose)'
 - name: notched_block_01
   category: notched_block
   flatness: 1.4943
@@ -526,7 +526,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 62.57
+  seconds: 66.58
   status: kept
   reason: ''
 - name: notched_block_02
@@ -537,7 +537,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 37.94
+  seconds: 38.23
   status: kept
   reason: ''
 - name: notched_block_03
@@ -548,7 +548,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 47.89
+  seconds: 47.58
   status: kept
   reason: ''
 - name: notched_block_04
@@ -559,7 +559,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 52.9
+  seconds: 40.59
   status: kept
   reason: ''
 - name: pipe_00
@@ -570,7 +570,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 106.26
+  seconds: 76.98
   status: kept
   reason: ''
 - name: pipe_01
@@ -580,8 +580,8 @@ objects:
   volume_error: 0.02848
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.03
-  seconds: 111.18
+  unstable_fraction: 0.05
+  seconds: 90.57
   status: kept
   reason: ''
 - name: pipe_02
@@ -592,7 +592,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 84.91
+  seconds: 80.78
   status: kept
   reason: ''
 - name: pipe_03
@@ -602,8 +602,8 @@ objects:
   volume_error: 0.01664
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.0
-  seconds: 79.69
+  unstable_fraction: 0.01
+  seconds: 79.57
   status: kept
   reason: ''
 - name: pipe_04
@@ -613,8 +613,8 @@ objects:
   volume_error: 0.01566
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.0
-  seconds: 68.38
+  unstable_fraction: 0.02
+  seconds: 73.37
   status: kept
   reason: ''
 - name: prism_00
@@ -624,8 +624,8 @@ objects:
   volume_error: 0.00065
   decomposition: convex
   drops: 100
-  unstable_fraction: 0.03
-  seconds: 16.7
+  unstable_fraction: 0.04
+  seconds: 19.36
   status: kept
   reason: ''
 - name: prism_01
@@ -636,7 +636,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 23.94
+  seconds: 19.71
   status: kept
   reason: ''
 - name: prism_02
@@ -647,7 +647,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 21.86
+  seconds: 19.21
   status: kept
   reason: ''
 - name: prism_03
@@ -658,7 +658,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 23.64
+  seconds: 21.51
   status: kept
   reason: ''
 - name: prism_04
@@ -669,7 +669,7 @@ objects:
   decomposition: convex
   drops: 100
   unstable_fraction: 0.0
-  seconds: 27.96
+  seconds: 35.75
   status: kept
   reason: ''
 - name: t_shape_00
@@ -680,7 +680,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 36.2
+  seconds: 39.25
   status: kept
   reason: ''
 - name: t_shape_01
@@ -690,8 +690,8 @@ objects:
   volume_error: 0.00239
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.01
-  seconds: 38.75
+  unstable_fraction: 0.02
+  seconds: 38.48
   status: kept
   reason: ''
 - name: t_shape_02
@@ -702,7 +702,7 @@ objects:
   decomposition: coacd
   drops: 0
   unstable_fraction: null
-  seconds: 1.61
+  seconds: 0.97
   status: filtered
   reason: 'flat: extent ratio 1.71 > 1.5'
 - name: t_shape_03
@@ -713,7 +713,7 @@ objects:
   decomposition: coacd
   drops: 0
   unstable_fraction: null
-  seconds: 1.6
+  seconds: 1.74
   status: filtered
   reason: 'flat: extent ratio 1.60 > 1.5'
 - name: t_shape_04
@@ -724,7 +724,7 @@ objects:
   decomposition: coacd
   drops: 0
   unstable_fraction: null
-  seconds: 1.38
+  seconds: 1.64
   status: filtered
   reason: 'flat: extent ratio 1.87 > 1.5'
 - name: dumbbell_00
@@ -735,7 +735,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 58.28
+  seconds: 87.33
   status: kept
   reason: ''
 - name: dumbbell_01
@@ -746,7 +746,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 59.85
+  seconds: 86.3
   status: kept
   reason: ''
 - name: dumbbell_02
@@ -756,8 +756,8 @@ objects:
   volume_error: 0.00027
   decomposition: coacd
   drops: 100
-  unstable_fraction: 0.0
-  seconds: 77.96
+  unstable_fraction: 0.01
+  seconds: 77.33
   status: kept
   reason: ''
 - name: dumbbell_03
@@ -768,7 +768,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 79.6
+  seconds: 80.89
   status: kept
   reason: ''
 - name: dumbbell_04
@@ -779,7 +779,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 65.02
+  seconds: 71.84
   status: kept
   reason: ''
 - name: steps_00
@@ -790,7 +790,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.01
-  seconds: 26.59
+  seconds: 23.68
   status: kept
   reason: ''
 - name: steps_01
@@ -801,7 +801,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 23.85
+  seconds: 27.71
   status: kept
   reason: ''
 - name: steps_02
@@ -812,7 +812,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 21.75
+  seconds: 25.72
   status: kept
   reason: ''
 - name: steps_03
@@ -823,7 +823,7 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 21.62
+  seconds: 23.76
   status: kept
   reason: ''
 - name: steps_04
@@ -834,6 +834,6 @@ objects:
   decomposition: coacd
   drops: 100
   unstable_fraction: 0.0
-  seconds: 14.64
+  seconds: 13.72
   status: kept
   reason: ''

@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.01
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.3
+  median_settle_time_s: 0.5500000000000003
 generator:
   family: can
   seed: 3451049856

@@ -16,11 +16,11 @@ volume_m3: 0.0003235541
 drops:
   n: 100
   seed: 3898271682
-  unstable: 6
-  unstable_fraction: 0.06
+  unstable: 9
+  unstable_fraction: 0.09
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.4000000000000001
+  median_settle_time_s: 0.6500000000000004
 generator:
   family: can
   seed: 2837061871

@@ -20,5 +20,5 @@ drops:
   unstable_fraction: 0.0
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.24999999999999994
+  median_settle_time_s: 0.30000000000000016
 generator: {}

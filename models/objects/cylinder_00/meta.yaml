@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.0
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.5500000000000003
+  median_settle_time_s: 0.6500000000000004
 generator:
   family: cylinder
   seed: 3831201730

@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.0
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.27499999999999997
+  median_settle_time_s: 0.40000000000000024
 generator:
   family: dumbbell
   seed: 757292114

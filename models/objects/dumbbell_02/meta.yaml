@@ -16,11 +16,11 @@ volume_m3: 4.123849e-05
 drops:
   n: 100
   seed: 1782681216
-  unstable: 0
-  unstable_fraction: 0.0
+  unstable: 1
+  unstable_fraction: 0.01
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.3
+  median_settle_time_s: 0.5000000000000002
 generator:
   family: dumbbell
   seed: 1109289763

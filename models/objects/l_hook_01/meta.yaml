@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.0
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.3
+  median_settle_time_s: 0.3500000000000002
 generator:
   family: l_hook
   seed: 3717741562

@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.0
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.6500000000000004
+  median_settle_time_s: 0.6750000000000004
 generator:
   family: mug
   seed: 809586213

@@ -16,11 +16,11 @@ volume_m3: 0.000408172
 drops:
   n: 100
   seed: 2268309360
-  unstable: 3
-  unstable_fraction: 0.03
+  unstable: 5
+  unstable_fraction: 0.05
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.6000000000000003
+  median_settle_time_s: 0.6500000000000004
 generator:
   family: pipe
   seed: 3314821097

@@ -16,11 +16,11 @@ volume_m3: 0.0002907061
 drops:
   n: 100
   seed: 901526526
-  unstable: 0
-  unstable_fraction: 0.0
+  unstable: 1
+  unstable_fraction: 0.01
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.6500000000000004
+  median_settle_time_s: 0.7000000000000004
 generator:
   family: pipe
   seed: 114345248

@@ -16,11 +16,11 @@ volume_m3: 0.0003806591
 drops:
   n: 100
   seed: 1325148892
-  unstable: 0
-  unstable_fraction: 0.0
+  unstable: 2
+  unstable_fraction: 0.02
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.4500000000000001
+  median_settle_time_s: 0.5000000000000002
 generator:
   family: pipe
   seed: 4171082813

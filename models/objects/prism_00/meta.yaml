@@ -16,11 +16,11 @@ volume_m3: 7.221578e-05
 drops:
   n: 100
   seed: 3121772807
-  unstable: 3
-  unstable_fraction: 0.03
+  unstable: 4
+  unstable_fraction: 0.04
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.35000000000000003
+  median_settle_time_s: 0.3750000000000002
 generator:
   family: prism
   seed: 3269583209

@@ -20,7 +20,7 @@ drops:
   unstable_fraction: 0.01
   settle_s: 2.5
   time_step_s: 0.002
-  median_settle_time_s: 0.4500000000000001
+  median_settle_time_s: 0.4500000000000003
 generator:
   family: t_shape
   seed: 163117957

@@ -16,8 +16,8 @@ volume_m3: 0.0002913728
 drops:
   n: 100
   seed: 3641994939
-  unstable: 1
-  unstable_fraction: 0.01
+  unstable: 2
+  unstable_fraction: 0.02
   settle_s: 2.5
   time_step_s: 0.002
   median_settle_time_s: 0.5000000000000002
