@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 import torch
 
+from hacman_drake import MODELS_DIR
 from hacman_drake.learning.collect import InProcessCollector
 from hacman_drake.learning.evaluate import run_episodes, summarize
-from hacman_drake.learning.pretrained import MODELS, CheckpointPolicy
+from hacman_drake.learning.location_policy import HybridPolicy
+from hacman_drake.policy.checkpoint_policy import GreedyCheckpointPolicy
 
+MODELS = MODELS_DIR / "checkpoints"
 TOY = MODELS / "toy-planar"
 
 
@@ -17,9 +20,10 @@ TOY = MODELS / "toy-planar"
 def test_shipped_toy_checkpoint_solves_toy():
     sd = torch.load(TOY / "weights.pt", weights_only=True)
     assert set(sd) == {"actor", "critic"}
-    pol = CheckpointPolicy.load(TOY)
+    pol = GreedyCheckpointPolicy(TOY, device="cpu")
     col = InProcessCollector("toy-planar", 5, seed=4242)
-    res = summarize(run_episodes(pol.policy, col, pol.cfg.obs, 30, np.random.default_rng(0)))
+    hybrid = HybridPolicy(pol.agent, pol.cfg.network, pol.cfg.algo)
+    res = summarize(run_episodes(hybrid, col, pol.cfg.obs, 30, np.random.default_rng(0)))
     assert res["success_rate"] >= 0.8
     obs = col.reset()[0]
     action = pol(obs)
