@@ -58,6 +58,9 @@ def add_parser(subparsers) -> None:
     e.add_argument("--device", choices=["cpu", "cuda"], default=None)
     e.add_argument("--out", default=None, help="results folder (default: <checkpoint>/eval-<variant>-<split>)")
     e.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
+    e.add_argument("--goal-source", choices=["ground_truth", "registration"], default=None,
+                   help="goal flow from ground truth (default) or point-cloud registration; with registration "
+                        "both flow success and actual success are reported")
     e.add_argument("--in-process", action="store_true")
     e.set_defaults(func=run_eval)
 
@@ -133,6 +136,8 @@ def run_eval(args: argparse.Namespace) -> int:
         overrides["object_set"] = args.split
     if args.max_steps:
         overrides["max_steps"] = args.max_steps
+    if args.goal_source is not None:
+        overrides["goal_source"] = args.goal_source
     collector = make_collector(variant, min(args.workers, args.episodes), args.seed, overrides,
                                processes=not args.in_process)
     try:
@@ -147,6 +152,10 @@ def run_eval(args: argparse.Namespace) -> int:
     write_report(records, summary, out, title=f"{variant} {args.split or 'train'}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))
+    if overrides.get("goal_source") == "registration":
+        alo, ahi = summary["actual_ci95"]
+        print(f"flow success {summary['success_rate']:.3f}, actual success {summary['actual_success_rate']:.3f} "
+              f"(95% CI {alo:.3f}-{ahi:.3f})")
     print(f"success {summary['success_rate']:.3f} (95% CI {summary['ci95'][0]:.3f}-{summary['ci95'][1]:.3f}), "
           f"results in {out}")
     return 0

@@ -58,7 +58,10 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
                                 "return": ret[i], "length": length[i],
                                 "category": str(info.get("object_category", "all")),
                                 "object": str(info.get("object_name", "")),
-                                "out_of_bin": bool(info.get("out_of_bin", False))})
+                                "out_of_bin": bool(info.get("out_of_bin", False)),
+                                # ground truth beside the flow-based success (differs with registration)
+                                "true_success": bool(info.get("true_success", info.get("success", False))),
+                                "true_goal_distance": float(info.get("true_goal_distance", info.get("goal_distance", float("nan"))))})
                 quota[i] -= 1
                 obs[i], ret[i], length[i] = res.reset_obs, 0.0, 0
             else:
@@ -80,7 +83,11 @@ def summarize(records: list[dict]) -> dict:
                    "ci95": list(wilson_interval(kc, len(rs)))}
     d = np.array([r["goal_distance"] for r in records], float)
     d = d[np.isfinite(d)]
+    # The paper's Table 7: "flow success" (success as the goal flow says) and "actual success".
+    k_true = sum(r.get("true_success", r["success"]) for r in records)
     return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": [lo, hi],
+            "actual_successes": k_true, "actual_success_rate": k_true / n if n else 0.0,
+            "actual_ci95": list(wilson_interval(k_true, n)),
             "mean_return": float(np.mean([r["return"] for r in records])) if n else float("nan"),
             "mean_length": float(np.mean([r["length"] for r in records])) if n else float("nan"),
             "final_distance": {"median": float(np.median(d)) if len(d) else None,
