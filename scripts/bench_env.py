@@ -24,13 +24,15 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-step", type=float, default=None, help="override the plant's time step [s]")
+    ap.add_argument("--with-torch", action="store_true", help="import torch first, as a training worker does")
     args = ap.parse_args()
 
     try:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core, as the goal is stated
     except (AttributeError, OSError):
         pass
-    import torch  # noqa: F401  (imported so its thread pool does not skew a later import)
+    if args.with_torch:  # as inside a training worker, where torch shares the process
+        import torch  # noqa: F401
 
     from hacman_drake.envs import make_env
 
