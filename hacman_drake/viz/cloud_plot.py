@@ -39,7 +39,12 @@ def plot_observation(obs: dict[str, np.ndarray], path: str | Path, title: str = 
         ax.set_box_aspect((1, 1, 0.4))
         if k == 0:
             ax.legend(loc="upper left", fontsize=8)
-    fig.suptitle(title or "observed point cloud and goal flow")
+    return save_figure(fig, path, title or "observed point cloud and goal flow")
+
+
+def save_figure(fig, path: str | Path, title: str) -> Path:
+    """Title, tight layout, write the PNG (creating its folder) and free the figure."""
+    fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hacman_drake.viz.cloud_plot import save_figure  # noqa: E402
+
 ACTION_SPAN_M = 0.06  # 3 repeats x 2 cm at |a| = 1
 
 
@@ -43,13 +45,7 @@ def plot_critic_map(critic_map: dict, obs: dict, path: str | Path, title: str = 
         if k == 0:
             ax.legend(loc="upper left", fontsize=8)
             fig.colorbar(sc, ax=ax, shrink=0.6, label="Q (critic map)")
-    fig.suptitle(title or "critic map")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title or "critic map")
 
 
 def show_critic_map(meshcat, critic_map: dict, obs: dict, prefix: str = "critic_map") -> None:
