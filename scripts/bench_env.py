@@ -46,8 +46,7 @@ def main() -> None:
     obs, _ = env.reset()
     first_reset = time.perf_counter() - t_build
     e = env.unwrapped
-    for k in e.timing:
-        e.timing[k] = 0.0 if isinstance(e.timing[k], float) else 0
+    e.reset_timing()
     reset_time, resets, executed = 0.0, 0, 0
     t0 = time.perf_counter()
     for _ in range(args.steps):

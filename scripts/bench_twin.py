@@ -27,8 +27,7 @@ def bench(engine: str, variant: str, actions: list[tuple[float, np.ndarray]], se
     obs, _ = env.reset(seed=seed)
     first_reset = time.perf_counter() - t_build
     e = env.unwrapped
-    for k in e.timing:
-        e.timing[k] = 0.0 if isinstance(e.timing[k], float) else 0
+    e.reset_timing()
     episode, reset_time, executed = 0, 0.0, 0
     t0 = time.perf_counter()
     for u, motion in actions:

@@ -106,6 +106,11 @@ class PoseAlignmentEnv(gym.Env):
         """Wall-clock split of where env time goes (read by scripts/bench_env.py)."""
         return self.backend.timing
 
+    def reset_timing(self) -> None:
+        """Zero the wall-clock split (benchmarks call it after the first, diagram-building reset)."""
+        for k, v in self.backend.timing.items():
+            self.backend.timing[k] = 0.0 if isinstance(v, float) else 0
+
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is None and self._pending_seed is not None:
