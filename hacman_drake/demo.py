@@ -25,17 +25,17 @@ def add_parser(subparsers) -> None:
 
 
 def _load_policy(choice: str):
-    from hacman_drake.policy.scripted import scripted_push_action
+    from hacman_drake.policy.scripted import ScriptedPolicy
 
     if choice == "scripted":
-        return "scripted", scripted_push_action
+        return "scripted", ScriptedPolicy()
     try:
         from hacman_drake.policy.checkpoint_policy import find_default_checkpoint, load_greedy_policy
     except ImportError:
-        return "scripted", scripted_push_action
+        return "scripted", ScriptedPolicy()
     path = find_default_checkpoint() if choice == "auto" else Path(choice)
     if path is None:
-        return "scripted", scripted_push_action
+        return "scripted", ScriptedPolicy()
     return f"checkpoint {path}", load_greedy_policy(path)
 
 
@@ -64,7 +64,7 @@ def run_demo(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         steps, done = 0, False
         while not done:
-            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            obs, reward, terminated, truncated, info = env.step(policy.decide(obs).action)
             steps += 1
             done = terminated or truncated
             print(f"  ep {ep} step {steps}: goal distance {info['goal_distance'] * 100:.1f} cm, executed {info['action_executed']}")

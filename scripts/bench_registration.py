@@ -26,10 +26,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    from hacman_drake.envs.episodes import random_placement
+    from hacman_drake.task.episodes import random_placement
     from hacman_drake.envs.pose_alignment import PoseAlignmentConfig, PoseAlignmentEnv
     from hacman_drake.objects.dataset import load_object_set
-    from hacman_drake.perception.registration import pose_error, register
+    from hacman_drake.perception.registration import register
+    from hacman_drake.poses import pose_error
 
     names = args.objects.split(",")
     specs = [s for n in names for s in load_object_set(n)]

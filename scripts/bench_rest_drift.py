@@ -18,7 +18,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator
 
-from hacman_drake.envs.episodes import place
+from hacman_drake.task.episodes import place
 from hacman_drake.objects.dataset import load_object_set, load_spec, object_dirs
 from hacman_drake.scenario import Scenario
 from hacman_drake.station.builder import MakeStation

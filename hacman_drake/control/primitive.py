@@ -71,20 +71,78 @@ class PrimitiveCommand:
     motion: np.ndarray
 
 
-# layout of the `plan` discrete group; segments interpolate 6-D poses (x y z roll pitch yaw)
-_PHASE, _T0, _T1, _CMD, _EXEC, _PUSH = range(6)
-_START = slice(6, 12)
-_END = slice(12, 18)
-_CONTACT = slice(18, 21)
-_NORMAL = slice(21, 24)
-_MOTION = slice(24, 27)
-_LEG = 27
-_PLAN_SIZE = 28
+@dc.dataclass(frozen=True)
+class ExecutorStatus:
+    """The executor's `status` output (a 5-vector, so C++ systems and LCM can read it) by name."""
+
+    phase: Phase
+    idle: bool
+    executed: bool  # the last command passed its pre-contact check and ran
+    command_id: int  # the last command taken
+    phase_end_time: float  # when the current phase ends (simulated seconds)
+
+    SIZE = 5
+
+    @classmethod
+    def from_vector(cls, v) -> "ExecutorStatus":
+        v = np.asarray(v, float)
+        return cls(Phase(int(v[0])), bool(v[1] > 0.5), bool(v[2] > 0.5), int(v[3]), float(v[4]))
+
+    def to_vector(self) -> np.ndarray:
+        return np.array([float(self.phase), float(self.idle), float(self.executed), float(self.command_id),
+                         self.phase_end_time])
+
+
+class _Plan:
+    """Named view of the executor's `plan` discrete state (a flat vector, so contexts clone cheaply).
+
+    Segments interpolate 6-D poses (x y z roll pitch yaw) from `start` to `end` over [t0, t1].
+    """
+
+    SIZE = 28
+    _SLICES = {"start": slice(6, 12), "end": slice(12, 18), "contact": slice(18, 21), "normal": slice(21, 24),
+               "motion": slice(24, 27)}
+    _SCALARS = {"t0": 1, "t1": 2, "command_id": 3, "executed": 4, "pushes": 5, "leg": 27}
+
+    def __init__(self, vector: np.ndarray):
+        object.__setattr__(self, "v", vector)
+
+    @classmethod
+    def initial(cls, home: np.ndarray) -> np.ndarray:
+        plan = cls(np.zeros(cls.SIZE))
+        plan.command_id = -1
+        plan.start = plan.end = home
+        return plan.v
+
+    @property
+    def phase(self) -> Phase:
+        return Phase(int(self.v[0]))
+
+    @phase.setter
+    def phase(self, value: Phase) -> None:
+        self.v[0] = int(value)
+
+    def __getattr__(self, name: str):
+        if name in _Plan._SLICES:
+            return self.v[_Plan._SLICES[name]]
+        if name in _Plan._SCALARS:
+            return self.v[_Plan._SCALARS[name]]
+        raise AttributeError(name)
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in _Plan._SLICES:
+            self.v[_Plan._SLICES[name]] = value
+        elif name in _Plan._SCALARS:
+            self.v[_Plan._SCALARS[name]] = value
+        elif name == "phase":
+            object.__setattr__(self, name, value)
+        else:
+            raise AttributeError(f"the plan has no field {name!r}")
 
 
 class PrimitiveExecutor(LeafSystem):
     """Inputs: `command` (PrimitiveCommand or None). Outputs: `desired_state` (12, to the controller)
-    and `status` (phase, idle, executed, command_id, phase_end_time).
+    and `status` (ExecutorStatus as a 5-vector: phase, idle, executed, command_id, phase_end_time).
 
     `desired_state` is a state output port, so the controller reads it without calling Python;
     Python runs only in the periodic update (every `update_period`).
@@ -94,14 +152,11 @@ class PrimitiveExecutor(LeafSystem):
         super().__init__()
         self._config = config
         self._home = np.asarray(home, float)
-        self.DeclareAbstractInputPort("command", AbstractValue.Make(None))
+        self._command_port = self.DeclareAbstractInputPort("command", AbstractValue.Make(None))
         self._desired = self.DeclareDiscreteState(np.r_[self._home, np.zeros(6)])
-        plan = np.zeros(_PLAN_SIZE)
-        plan[_CMD] = -1
-        plan[_START] = plan[_END] = self._home
-        self._plan = self.DeclareDiscreteState(plan)
-        self.DeclareStateOutputPort("desired_state", self._desired)
-        self.DeclareVectorOutputPort("status", BasicVector(5), self._calc_status)
+        self._plan = self.DeclareDiscreteState(_Plan.initial(self._home))
+        self._desired_port = self.DeclareStateOutputPort("desired_state", self._desired)
+        self._status_port = self.DeclareVectorOutputPort("status", BasicVector(ExecutorStatus.SIZE), self._calc_status)
         self.DeclarePeriodicDiscreteUpdateEvent(config.update_period, 0.0, self._update)
 
     @property
@@ -112,139 +167,158 @@ class PrimitiveExecutor(LeafSystem):
     def home(self) -> np.ndarray:
         return self._home.copy()
 
-    def precontact_pose(self, context: Context) -> np.ndarray:
-        plan = context.get_discrete_state(self._plan).value()
-        return np.r_[plan[_CONTACT] + self._config.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
+    def get_command_input_port(self):
+        return self._command_port
 
-    def _tool_rpy(self, plan: np.ndarray) -> np.ndarray:
-        n = plan[_NORMAL]
-        yaw = float(np.arctan2(n[1], n[0])) if self._config.align_yaw and np.hypot(n[0], n[1]) > 0.3 else 0.0
-        return np.array([0.0, 0.0, yaw])
+    def get_desired_state_output_port(self):
+        return self._desired_port
+
+    def get_status_output_port(self):
+        return self._status_port
+
+    def _plan_view(self, context: Context) -> _Plan:
+        return _Plan(context.get_discrete_state(self._plan).value())
+
+    def _mutable_plan(self, context: Context) -> _Plan:
+        return _Plan(context.get_mutable_discrete_state(self._plan).get_mutable_value())
+
+    def precontact_pose(self, context: Context) -> np.ndarray:
+        return self._precontact_pose(self._plan_view(context))
+
+    def status(self, context: Context) -> ExecutorStatus:
+        return ExecutorStatus.from_vector(self._status_port.Eval(context))
 
     def phase(self, context: Context) -> Phase:
-        return Phase(int(context.get_discrete_state(self._plan).GetAtIndex(_PHASE)))
+        return self._plan_view(context).phase
 
     def _calc_status(self, context: Context, output: BasicVector) -> None:
-        plan = context.get_discrete_state(self._plan).value()
-        phase = int(plan[_PHASE])
-        output.SetFromVector([phase, float(phase == Phase.IDLE), plan[_EXEC], plan[_CMD], plan[_T1]])
+        plan = self._plan_view(context)
+        status = ExecutorStatus(plan.phase, plan.phase == Phase.IDLE, bool(plan.executed > 0.5),
+                                int(plan.command_id), float(plan.t1))
+        output.SetFromVector(status.to_vector())
 
     # -- the driver's side of the teleport hand-shake -------------------------------------------
     def acknowledge_precontact(self, context: Context, reached: bool) -> None:
         """Driver placed the gripper at the pre-contact pose (or found it in collision: skip)."""
-        plan = context.get_mutable_discrete_state(self._plan).get_mutable_value()
-        assert int(plan[_PHASE]) == Phase.PRECONTACT_REQUEST, "no pre-contact was requested"
+        plan = self._mutable_plan(context)
+        assert plan.phase == Phase.PRECONTACT_REQUEST, "no pre-contact was requested"
         t = context.get_time()
         if not reached:
-            plan[_EXEC] = 0.0
+            plan.executed = 0.0
             self._enter(plan, Phase.IDLE, t, 0.0)
             self._hold(context, self._home)
             return
-        plan[_EXEC] = 1.0
-        pre = self.precontact_pose(context)
-        self._hold(context, pre)
+        plan.executed = 1.0
+        self._hold(context, self._precontact_pose(plan))
         self._approach(plan, t)
 
     def acknowledge_home(self, context: Context) -> None:
-        plan = context.get_mutable_discrete_state(self._plan).get_mutable_value()
-        assert int(plan[_PHASE]) == Phase.HOME_REQUEST, "no home move was requested"
+        plan = self._mutable_plan(context)
+        assert plan.phase == Phase.HOME_REQUEST, "no home move was requested"
         self._hold(context, self._home)
         self._enter(plan, Phase.SETTLE, context.get_time(), self._config.settle_duration)
 
     def acknowledge_settled(self, context: Context) -> None:
         """Driver observed the object at rest before the settle time ran out."""
-        plan = context.get_mutable_discrete_state(self._plan).get_mutable_value()
-        assert int(plan[_PHASE]) == Phase.SETTLE, "not settling"
+        plan = self._mutable_plan(context)
+        assert plan.phase == Phase.SETTLE, "not settling"
         self._enter(plan, Phase.IDLE, context.get_time(), 0.0)
 
     # -- internals --------------------------------------------------------------------------------
     def _hold(self, context: Context, pose6: np.ndarray) -> None:
         context.get_mutable_discrete_state(self._desired).SetFromVector(np.r_[pose6, np.zeros(6)])
 
-    @staticmethod
-    def _enter(plan: np.ndarray, phase: Phase, t: float, duration: float) -> None:
-        plan[_PHASE] = phase
-        plan[_T0] = t
-        plan[_T1] = t + duration
+    def _tool_rpy(self, plan: _Plan) -> np.ndarray:
+        n = plan.normal
+        yaw = float(np.arctan2(n[1], n[0])) if self._config.align_yaw and np.hypot(n[0], n[1]) > 0.3 else 0.0
+        return np.array([0.0, 0.0, yaw])
 
-    def _segment(self, plan, phase, t, duration, start6, end6) -> None:
-        self._enter(plan, phase, t, duration)
-        plan[_START] = start6
-        plan[_END] = end6
-
-    def _at(self, plan: np.ndarray, p: np.ndarray) -> np.ndarray:
+    def _at(self, plan: _Plan, p: np.ndarray) -> np.ndarray:
         """Pose at position p with the primitive's tool orientation."""
         return np.r_[p, self._tool_rpy(plan)]
 
-    def _approach(self, plan: np.ndarray, t: float) -> None:
-        pre = np.r_[plan[_CONTACT] + self._config.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
-        self._segment(plan, Phase.APPROACH, t, self._config.approach_duration, pre, self._at(plan, plan[_CONTACT]))
+    def _precontact_pose(self, plan: _Plan) -> np.ndarray:
+        """`precontact_offset` out along the contact normal, in the tool orientation."""
+        return self._at(plan, plan.contact + self._config.precontact_offset * plan.normal)
 
-    def _transit(self, plan: np.ndarray, phase: Phase, t: float, start6: np.ndarray, goal6: np.ndarray) -> None:
+    @staticmethod
+    def _enter(plan: _Plan, phase: Phase, t: float, duration: float) -> None:
+        plan.phase = phase
+        plan.t0 = t
+        plan.t1 = t + duration
+
+    def _segment(self, plan: _Plan, phase: Phase, t: float, duration: float, start6, end6) -> None:
+        self._enter(plan, phase, t, duration)
+        plan.start = start6
+        plan.end = end6
+
+    def _approach(self, plan: _Plan, t: float) -> None:
+        self._segment(plan, Phase.APPROACH, t, self._config.approach_duration, self._precontact_pose(plan),
+                      self._at(plan, plan.contact))
+
+    def _transit(self, plan: _Plan, phase: Phase, t: float, start6: np.ndarray, goal6: np.ndarray) -> None:
         """Leg 0: from start to above the goal at home height; leg 1 (in _advance): down to the goal."""
         over = np.r_[goal6[:2], self._home[2], goal6[3:]] if phase == Phase.TRANSIT_IN else np.r_[start6[:2], self._home[2], start6[3:]]
-        plan[_LEG] = 0
+        plan.leg = 0
         self._segment(plan, phase, t, 0.5 * self._config.transit_duration, start6, over)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         cfg = self._config
-        plan = discrete_state.get_mutable_vector(self._plan).get_mutable_value()
+        plan = _Plan(discrete_state.get_mutable_vector(self._plan).get_mutable_value())
         desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
         t = context.get_time()
-        phase = Phase(int(plan[_PHASE]))
+        phase = plan.phase
         if phase == Phase.IDLE:
-            cmd = self.get_input_port(0).Eval(context)
-            if cmd is not None and int(cmd.command_id) != int(plan[_CMD]):
-                plan[_CMD] = cmd.command_id
-                plan[_CONTACT] = cmd.contact_W
+            cmd = self._command_port.Eval(context)
+            if cmd is not None and int(cmd.command_id) != int(plan.command_id):
+                plan.command_id = cmd.command_id
+                plan.contact = cmd.contact_W
                 n = np.asarray(cmd.normal_W, float)
-                plan[_NORMAL] = n / max(np.linalg.norm(n), 1e-9)
-                plan[_MOTION] = np.clip(cmd.motion, -1.0, 1.0)
-                plan[_EXEC] = 0.0
-                plan[_PUSH] = 0
+                plan.normal = n / max(np.linalg.norm(n), 1e-9)
+                plan.motion = np.clip(cmd.motion, -1.0, 1.0)
+                plan.executed = 0.0
+                plan.pushes = 0
                 if cfg.precontact_mode == "move":
-                    plan[_EXEC] = 1.0
-                    pre = np.r_[plan[_CONTACT] + cfg.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
-                    self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), pre)
+                    plan.executed = 1.0
+                    self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), self._precontact_pose(plan))
                 else:
                     self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
             return
         if phase in (Phase.PRECONTACT_REQUEST, Phase.HOME_REQUEST):
             return  # the driver moves us on
-        if t + 1e-9 >= plan[_T1]:
+        if t + 1e-9 >= plan.t1:
             self._advance(plan, phase, t)
-            phase = Phase(int(plan[_PHASE]))
+            phase = plan.phase
         if phase in (Phase.APPROACH, Phase.PUSH, Phase.RETREAT, Phase.TRANSIT_IN, Phase.TRANSIT_OUT):
-            duration = max(plan[_T1] - plan[_T0], 1e-9)
-            s = np.clip((t + cfg.update_period - plan[_T0]) / duration, 0.0, 1.0)
-            velocity = (plan[_END] - plan[_START]) / duration if s < 1.0 else np.zeros(6)
-            desired[:] = np.r_[plan[_START] + s * (plan[_END] - plan[_START]), velocity]
+            duration = max(plan.t1 - plan.t0, 1e-9)
+            s = np.clip((t + cfg.update_period - plan.t0) / duration, 0.0, 1.0)
+            velocity = (plan.end - plan.start) / duration if s < 1.0 else np.zeros(6)
+            desired[:] = np.r_[plan.start + s * (plan.end - plan.start), velocity]
 
-    def _advance(self, plan: np.ndarray, phase: Phase, t: float) -> None:
+    def _advance(self, plan: _Plan, phase: Phase, t: float) -> None:
         cfg = self._config
-        delta = cfg.action_scale * plan[_MOTION]
-        if phase in (Phase.TRANSIT_IN, Phase.TRANSIT_OUT) and plan[_LEG] == 0:
-            plan[_LEG] = 1
-            goal = plan[_END].copy()
-            end6 = (np.r_[plan[_CONTACT] + cfg.precontact_offset * plan[_NORMAL], self._tool_rpy(plan)]
-                    if phase == Phase.TRANSIT_IN else self._home)
+        delta = cfg.action_scale * plan.motion
+        if phase in (Phase.TRANSIT_IN, Phase.TRANSIT_OUT) and plan.leg == 0:
+            plan.leg = 1
+            goal = plan.end.copy()
+            end6 = self._precontact_pose(plan) if phase == Phase.TRANSIT_IN else self._home
             self._segment(plan, phase, t, 0.5 * cfg.transit_duration, goal, end6)
         elif phase == Phase.TRANSIT_IN:
             self._approach(plan, t)
         elif phase == Phase.TRANSIT_OUT:
             self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
-        elif phase == Phase.APPROACH or (phase == Phase.PUSH and plan[_PUSH] < cfg.action_repeat):
-            k = int(plan[_PUSH])
-            start = plan[_CONTACT] + k * delta
-            plan[_PUSH] = k + 1
+        elif phase == Phase.APPROACH or (phase == Phase.PUSH and plan.pushes < cfg.action_repeat):
+            k = int(plan.pushes)
+            start = plan.contact + k * delta
+            plan.pushes = k + 1
             self._segment(plan, Phase.PUSH, t, cfg.push_duration, self._at(plan, start), self._at(plan, start + delta))
         elif phase == Phase.PUSH:
-            end = plan[_END]
-            up = end[:3] + cfg.retreat_distance * (0.5 * plan[_NORMAL] + np.array([0.0, 0.0, 1.0]))
+            end = plan.end
+            up = end[:3] + cfg.retreat_distance * (0.5 * plan.normal + np.array([0.0, 0.0, 1.0]))
             self._segment(plan, Phase.RETREAT, t, cfg.retreat_duration, end, self._at(plan, up))
         elif phase == Phase.RETREAT:
             if cfg.precontact_mode == "move":
-                self._transit(plan, Phase.TRANSIT_OUT, t, plan[_END].copy(), self._home)
+                self._transit(plan, Phase.TRANSIT_OUT, t, plan.end.copy(), self._home)
             else:
                 self._enter(plan, Phase.HOME_REQUEST, t, 0.0)
         elif phase == Phase.SETTLE:

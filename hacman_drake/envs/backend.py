@@ -1,37 +1,69 @@
-"""The engine behind the env: what a physics backend (Drake, the MuJoCo twin) must provide.
+"""The engine behind the env: one `TaskWorld` per object (Drake or the MuJoCo twin), cached.
 
-The env owns the task (goals, flow, reward, termination); a backend owns the world (physics,
-cameras, the primitive). Both backends run the project's own perception code on their images.
+The env owns the task (goals, flow, reward, termination, through task/); a backend owns the
+worlds: it builds one per object on first use, resets it with the one `reset_episode`, runs
+primitives with the one engine-neutral driver and times where the env's wall clock goes.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+import time
+from typing import Callable
 
 import numpy as np
 
+from hacman_drake.control.driver import PrimitiveOutcome, run_primitive
 from hacman_drake.control.primitive import PrimitiveCommand
-from hacman_drake.station.sim_driver import PrimitiveOutcome
+from hacman_drake.perception.observation import Observation
+from hacman_drake.task.world import TaskWorld, reset_episode
 
 
-class Backend(Protocol):
-    # Wall-clock accounting: physics, rendering, perception (s), steps, sim_seconds.
-    timing: dict
+def zero_timing() -> dict:
+    """Wall-clock accounting: physics, rendering, perception (s), steps, sim_seconds."""
+    return {"physics": 0.0, "rendering": 0.0, "perception": 0.0, "steps": 0, "sim_seconds": 0.0}
+
+
+class WorldBackend:
+    """Worlds cached by object name; `make_world(spec)` builds one (an objects.dataset.ObjectSpec)."""
+
+    def __init__(self, make_world: Callable[[object], TaskWorld], home: np.ndarray, reset_settle: float):
+        self._make_world = make_world
+        self._home = np.asarray(home, float)
+        self._reset_settle = reset_settle
+        self._worlds: dict[str, TaskWorld] = {}
+        self.world: TaskWorld | None = None
+        self.timing = zero_timing()
 
     def load_object(self, spec) -> None:
-        """Make `spec` (an objects.dataset.ObjectSpec) the object in the world; cached per object."""
+        """Make `spec` the object in the world; built once per object per process."""
+        if spec.name not in self._worlds:
+            self._worlds[spec.name] = self._make_world(spec)
+        self.world = self._worlds[spec.name]
 
     def reset(self, X_WO: np.ndarray, sampling_seed: int) -> None:
-        """Object at X_WO (4x4) at rest, gripper home, let it settle; seed the point sampling."""
+        """Object at X_WO at rest, gripper home, let it settle; seed the point sampling."""
+        reset_episode(self.world, X_WO, sampling_seed, self._home, self._reset_settle)
 
     def execute(self, command: PrimitiveCommand) -> PrimitiveOutcome:
         """Run one contact-then-push primitive to completion. Raises SimulationError on bad physics."""
+        t0 = time.perf_counter()
+        try:
+            outcome = run_primitive(self.world, command)
+        finally:
+            self.timing["physics"] += time.perf_counter() - t0
+            self.timing["steps"] += 1
+        self.timing["sim_seconds"] += outcome.sim_seconds
+        return outcome
 
-    def observe(self) -> dict[str, np.ndarray]:
-        """points, normals (N,3), object_mask, valid (N,), from the simulated cameras."""
+    def observe(self) -> Observation:
+        return self.world.observe(self.timing)
 
     def object_pose(self) -> np.ndarray:
-        """Ground-truth X_WO (4x4)."""
+        return self.world.object_pose()
+
+    def set_object_pose(self, X_WO: np.ndarray) -> None:
+        self.world.set_object_pose(X_WO)
 
     def render_rgb(self) -> np.ndarray | None:
         """An RGB picture of the scene, or None."""
+        return self.world.render_rgb()

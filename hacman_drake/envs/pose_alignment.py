@@ -1,8 +1,9 @@
 """`hacman_drake/PoseAlignment-v0`: move an object to a goal pose, one contact-then-push per step.
 
-The env drives the task diagram (station + observer + executor) and adds only what the task
-defines: goals, goal flow, reward, success and termination. It never re-implements physics or
-perception. Diagrams are built once per object per process and reset restores a saved context.
+A thin gymnasium driver of the task core: episodes come from task/episodes.py, the world is
+reset by task/world.py's `reset_episode` and stepped by the engine-neutral primitive driver,
+goal flow comes from perception/goal_flow.py, and success, reward and failures from
+task/rules.py. Worlds are built once per object per process; a reset restores a saved state.
 """
 
 from __future__ import annotations
@@ -15,15 +16,17 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
-from hacman_drake.envs.backend import Backend
-from hacman_drake.envs.episodes import sample_episode, scale_levels
+from hacman_drake.envs.backend import WorldBackend
 from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
-from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
+from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
+from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig
-from hacman_drake.perception.registration import RegistrationConfig, register, registration_flow
+from hacman_drake.perception.registration import RegistrationConfig
 from hacman_drake.scenario import Scenario, load_scenario
-from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError
+from hacman_drake.task import rules
+from hacman_drake.task.episodes import sample_episode, scale_levels
 
 TASKS = ("planar", "6d-fixed-init", "6d")
 ENGINES = ("drake", "mujoco")
@@ -87,7 +90,7 @@ class PoseAlignmentEnv(gym.Env):
         self.observation_space = observation_space(n)
         # Object points fill the first num_object_points slots (perception's layout).
         self.action_space = action_space(n, self.config.perception.num_object_points)
-        self.backend: Backend = _make_backend(self.config, self.scenario, meshcat)
+        self.backend: WorldBackend = _make_backend(self.config, self.scenario, meshcat)
         self._spec = None
         self._scale = 1.0
         self._obs: dict[str, np.ndarray] | None = None
@@ -97,7 +100,7 @@ class PoseAlignmentEnv(gym.Env):
         self._pending_seed: int | None = None  # seed for the first reset when none is given
         self._goal_cloud: np.ndarray | None = None
         self._true_flow = np.zeros((n, 3), np.float32)
-        self._registration = None
+        self._flow = None  # the FlowEstimate of the current observation
         self._scales = scale_levels(tuple(self.config.size_scale_range), self.config.size_scale_bins)
         self._scale_dir = tempfile.mkdtemp(prefix="hacman_scaled_") if len(self._scales) > 1 else None
 
@@ -153,15 +156,13 @@ class PoseAlignmentEnv(gym.Env):
         obs = self._observe() if not failure else {k: self._obs[k] for k in OBS_KEYS}
         info = self._info(obs, outcome.executed, outcome.reason)
         if not failure:
-            if not self._object_in_bin():
-                failure = "object_left_bin"
-            elif info["object_points"] == 0:
-                failure = "object_not_observed"
+            failure = rules.step_failure(self.object_pose()[:3, 3], self.scenario.bin_bounds,
+                                         self.config.out_of_bin_margin, info["object_points"],
+                                         registration_failed=self._flow.failed)
         info["failure"] = failure
-        reward = -info["goal_distance"] if np.isfinite(info["goal_distance"]) else -1.0
         terminated = bool(info["success"] or failure)
         truncated = bool(not terminated and self._steps >= self.config.max_steps)
-        return obs, float(reward), terminated, truncated, info
+        return obs, rules.reward(info["goal_distance"]), terminated, truncated, info
 
     def close(self) -> None:
         if self._scale_dir is not None:  # the scaled SDF copies written for size randomisation
@@ -194,41 +195,37 @@ class PoseAlignmentEnv(gym.Env):
     def _record_goal_cloud(self, sampling_seed: int) -> np.ndarray:
         """The goal cloud a real setup would record: the object observed at rest in its goal pose."""
         self.backend.reset(self._X_WG, sampling_seed)
-        obs = self.backend.observe()
-        return obs["points"][(obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)].copy()
+        return goal_cloud_of(self.backend.observe())
 
     def _observe(self) -> dict[str, np.ndarray]:
-        obs = self.backend.observe()
-        obs["flow"] = ground_truth_flow(obs["points"], self.object_pose(), self._X_WG, obs["object_mask"])
-        self._true_flow = obs["flow"]
-        self._registration = None
-        if self._goal_cloud is not None:
-            obj = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
-            try:
-                self._registration = register(obs["points"][obj], self._goal_cloud, self.config.registration)
-                obs["flow"] = registration_flow(obs["points"], obs["object_mask"], self._registration.T_goal_obs)
-            except ValueError:  # too few points to register: flow unknown, the episode fails below
-                obs["flow"] = np.zeros_like(obs["flow"])
+        observation: Observation = self.backend.observe()
+        X_WO = self.object_pose()
+        truth = estimate_goal_flow(observation, X_WO=X_WO, X_WG=self._X_WG)
+        self._true_flow = truth.flow_n3
+        self._flow = truth if self._goal_cloud is None else estimate_goal_flow(
+            observation, goal_cloud_m3=self._goal_cloud, registration_config=self.config.registration)
+        obs = observation.with_flow(self._flow.flow_n3).as_dict()
         self._obs = obs
         return {k: obs[k] for k in OBS_KEYS}
 
     def _info(self, obs: dict, executed: bool, reason: str) -> dict[str, Any]:
-        d = mean_flow_distance(obs["flow"], obs["object_mask"])
+        d = self._flow.distance if self._flow is not None else mean_flow_distance(obs["flow"], obs["object_mask"])
         d_true = mean_flow_distance(self._true_flow, obs["object_mask"])
         threshold = self.config.success_threshold
         extra = {}
         if self._goal_cloud is not None:
-            reg = self._registration
+            reg = self._flow.registration
             extra = {
                 "registration_fitness": float("nan") if reg is None else reg.fitness,
                 "registration_seconds": float("nan") if reg is None else reg.seconds,
+                "registration_failed": bool(self._flow.failed),
             }
         return {
             # With registration, `success`/`goal_distance` are the paper's "flow success" (what the
             # robot believes) and `true_*` its "actual success"; with ground truth they coincide.
-            "success": bool(np.isfinite(d) and d < threshold),
+            "success": rules.is_success(d, threshold),
             "goal_distance": d,
-            "true_success": bool(np.isfinite(d_true) and d_true < threshold),
+            "true_success": rules.is_success(d_true, threshold),
             "true_goal_distance": d_true,
             **extra,
             "action_executed": bool(executed),
@@ -241,12 +238,8 @@ class PoseAlignmentEnv(gym.Env):
             "failure": "",
         }
 
-    def _object_in_bin(self) -> bool:
-        p = self.object_pose()[:3, 3]
-        return self.scenario.bin_bounds.contains(p, margin=self.config.out_of_bin_margin) and p[2] > -0.01
 
-
-def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> Backend:
+def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> WorldBackend:
     if config.engine == "mujoco":
         from hacman_drake.twin.backend import MujocoBackend
 

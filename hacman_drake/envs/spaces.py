@@ -8,7 +8,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-OBS_KEYS = ("points", "normals", "flow", "object_mask", "valid")
+from hacman_drake.perception.observation import OBS_KEYS  # noqa: E402,F401 (the contract lives with the type)
 
 
 def observation_space(num_points: int) -> gym.spaces.Dict:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -12,17 +10,7 @@ import numpy as np
 from hacman_drake.learning.collect import Collector
 from hacman_drake.learning.location_policy import HybridPolicy
 from hacman_drake.learning.observations import to_learner_obs
-
-
-def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95% Wilson score interval for k successes in n trials (sensible at 0% and 100%)."""
-    if n == 0:
-        return 0.0, 1.0
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+from hacman_drake.task.summary import summarize, wilson_interval  # noqa: F401 (eval's summary is the task's)
 
 
 def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: int, rng: np.random.Generator,
@@ -35,7 +23,7 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     records: list[dict] = []
     while any(q > 0 for q in quota):
         active = [i for i, q in enumerate(quota) if q > 0]
-        lobs = [to_learner_obs(obs[i], obs_cfg, rng) for i in active]
+        lobs = [to_learner_obs(obs[i], obs_cfg, rng) for i in active]  # as HybridPolicy.observe
         acts, _ = policy.act(lobs, mode, rng)
         full: list = [None] * collector.num_envs
         for i, a in zip(active, acts):
@@ -67,33 +55,6 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
             else:
                 obs[i] = res.obs
     return records
-
-
-def summarize(records: list[dict]) -> dict:
-    n = len(records)
-    k = sum(r["success"] for r in records)
-    lo, hi = wilson_interval(k, n)
-    per_cat: dict[str, list[dict]] = defaultdict(list)
-    for r in records:
-        per_cat[r.get("category", "all")].append(r)
-    cats = {}
-    for c, rs in sorted(per_cat.items()):
-        kc = sum(r["success"] for r in rs)
-        cats[c] = {"episodes": len(rs), "successes": kc, "success_rate": kc / len(rs),
-                   "ci95": list(wilson_interval(kc, len(rs)))}
-    d = np.array([r["goal_distance"] for r in records], float)
-    d = d[np.isfinite(d)]
-    # The paper's Table 7: "flow success" (success as the goal flow says) and "actual success".
-    k_true = sum(r.get("true_success", r["success"]) for r in records)
-    return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": [lo, hi],
-            "actual_successes": k_true, "actual_success_rate": k_true / n if n else 0.0,
-            "actual_ci95": list(wilson_interval(k_true, n)),
-            "mean_return": float(np.mean([r["return"] for r in records])) if n else float("nan"),
-            "mean_length": float(np.mean([r["length"] for r in records])) if n else float("nan"),
-            "final_distance": {"median": float(np.median(d)) if len(d) else None,
-                               "mean": float(d.mean()) if len(d) else None,
-                               "std": float(d.std()) if len(d) else None},
-            "errors": sum("error" in r for r in records), "per_category": cats}
 
 
 def format_table(summary: dict) -> str:

@@ -8,10 +8,11 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from hacman_drake.learning.configs import AlgoConfig, NetworkConfig
+from hacman_drake.learning.configs import AlgoConfig, NetworkConfig, ObsConfig
 from hacman_drake.learning.hybrid_td3 import HybridTD3, location_weights
 from hacman_drake.learning.networks import ObsBatch
-from hacman_drake.learning.observations import stack
+from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
+from hacman_drake.policy.decision import CriticMap, Decision
 
 
 def choose_points(q_bn: np.ndarray, cand_bn: np.ndarray, mode: str, beta: float, epsilon: float,
@@ -36,16 +37,33 @@ def choose_points(q_bn: np.ndarray, cand_bn: np.ndarray, mode: str, beta: float,
 
 
 class HybridPolicy:
-    """Acts on learner observations (see observations.to_learner_obs) with the learner's networks."""
+    """The learned HACMan policy: acts on learner observations with the learner's networks.
 
-    def __init__(self, agent: HybridTD3, net_cfg: NetworkConfig, algo: AlgoConfig):
-        self.agent, self.net_cfg, self.algo = agent, net_cfg, algo
+    Training and `eval` call `act` on batches of learner observations (`observe` makes them from
+    env observations: the one subsampling step). The Drake policy system, the demo and the
+    cross-check call `decide` on one env observation; it is `act(..., "greedy")` plus the critic map.
+    """
+
+    def __init__(self, agent: HybridTD3, net_cfg: NetworkConfig, algo: AlgoConfig, obs_cfg: ObsConfig | None = None,
+                 seed: int = 0, cfg=None, meta: dict | None = None):
+        self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
+        self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
+        self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
+
+    @classmethod
+    def from_config(cls, agent: HybridTD3, cfg, seed: int = 0, meta: dict | None = None) -> "HybridPolicy":
+        return cls(agent, cfg.network, cfg.algo, cfg.obs, seed=seed, cfg=cfg, meta=meta)
+
+    def observe(self, env_obs: list[dict], rng: np.random.Generator) -> list[dict]:
+        """Env observations -> learner observations (subsampled to the learner's point counts)."""
+        return [to_learner_obs(o, self.obs_cfg, rng) for o in env_obs]
 
     def act(self, obs_list: list[dict], mode: str, rng: np.random.Generator) -> tuple[list[dict], dict]:
         """mode: "random" (initial steps), "explore" (training), "greedy" (evaluation).
 
         Returns env actions (point index mapped back to env indices) and per-sample extras
-        (learner point index, Q of the chosen point) for logging and the buffer.
+        (learner point index, Q of the chosen point, and the Q and motion maps) for logging,
+        the buffer and the critic-map pictures.
         """
         batch = stack(obs_list)
         cand = (batch["valid"] > 0.5) & (batch["object_mask"] > 0.5)
@@ -67,4 +85,20 @@ class HybridPolicy:
             m_b3 = m_b3 + rng.normal(0.0, self.algo.exploration_noise, size=m_b3.shape)
         m_b3 = np.clip(m_b3, -1.0, 1.0).astype(np.float32)
         actions = [{"point": int(obs_list[i]["index"][pts[i]]), "motion": m_b3[i]} for i in range(b)]
-        return actions, {"learner_point": pts, "q": q[np.arange(b), pts]}
+        return actions, {"learner_point": pts, "q": q[np.arange(b), pts], "q_map": q, "motion_map": motion}
+
+    def decide(self, obs: dict[str, np.ndarray]) -> Decision:
+        """Greedy, as at evaluation: argmax of the critic map over valid object points, with the
+        actor map's motion there; the critic map comes along for display."""
+        if self.obs_cfg is None:
+            raise ValueError("decide() needs the observation config (build the policy with from_config)")
+        lobs = self.observe([obs], self._rng)[0]
+        attach_fps([lobs], self.net_cfg.backbone)
+        (action,), extra = self.act([lobs], "greedy", self._rng)
+        k = int(extra["learner_point"][0])
+        kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
+        critic_map = CriticMap(
+            points_k3=obs["points"][lobs["index"][:kept]], object_mask_k=lobs["object_mask"][:kept],
+            q_k=extra["q_map"][0, :kept], motion_k3=extra["motion_map"][0, :kept],
+            chosen=k, chosen_env_index=int(action["point"]), observation=obs)
+        return Decision(action, critic_map)

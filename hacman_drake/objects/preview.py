@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from hacman_drake.poses import quat_to_matrix
 import trimesh
 
 from hacman_drake.objects.dataset import load_spec, object_dirs
@@ -12,15 +14,6 @@ from hacman_drake.objects.stable_poses import OBJECTS_DIR
 
 PREVIEW_FILE = OBJECTS_DIR / "preview.png"
 SPLIT_ORDER = ["train", "unseen-instance", "unseen-category", "single-cube", "reserve", "imported"]
-
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def render_grid(path: Path, cols: int = 10) -> Path:
@@ -39,7 +32,7 @@ def render_grid(path: Path, cols: int = 10) -> Path:
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         visual = OBJECTS_DIR / s.name / "visual.obj"
         mesh = trimesh.load(visual, force="mesh") if visual.is_file() else trimesh.creation.box(s.extent_m)
-        R = _quat_matrix(s.stable_poses[0, :4]) if len(s.stable_poses) else np.eye(3)
+        R = quat_to_matrix(s.stable_poses[0, :4]) if len(s.stable_poses) else np.eye(3)
         v = mesh.vertices @ R.T
         tris = v[mesh.faces]
         n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])

@@ -1,7 +1,8 @@
 """GoalFlow: adds per-point goal flow to the observer's point set, from ground truth or registration.
 
 Ground truth (simulation) reads the object pose from the station's `cheat.body_poses`;
-registration (hardware) matches the observed object cloud to a recorded goal cloud.
+registration (hardware) matches the observed object cloud to a recorded goal cloud. Both go
+through `goal_flow.estimate_goal_flow`, the same function the gym env uses.
 """
 
 from __future__ import annotations
@@ -9,16 +10,18 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
-from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
-from hacman_drake.perception.registration import RegistrationConfig, register, registration_flow
+from hacman_drake.perception.goal_flow import FlowEstimate, estimate_goal_flow
+from hacman_drake.perception.observation import Observation
+from hacman_drake.perception.registration import RegistrationConfig
 
 
 class GoalFlow(LeafSystem):
-    """Inputs: `observation` (dict), `goal_pose` (RigidTransform, ground truth) or `goal_cloud`
+    """Inputs: `observation` (Observation), `goal_pose` (RigidTransform, ground truth) or `goal_cloud`
     (M x 3 array, registration), and in ground-truth mode `body_poses` (the plant's poses).
-    Outputs: `observation` (dict with `flow`), `goal_distance` (mean flow norm, m)."""
+    Outputs: `observation` (Observation with flow), `goal_distance` (mean flow norm, m; inf when
+    registration failed)."""
 
     def __init__(self, source: str = "ground_truth", object_body_index: int | None = None,
                  registration: RegistrationConfig | None = None):
@@ -30,31 +33,30 @@ class GoalFlow(LeafSystem):
         self._source = source
         self._body = object_body_index
         self._registration = registration or RegistrationConfig()
-        self.DeclareAbstractInputPort("observation", AbstractValue.Make(dict()))
+        self._obs_port = self.DeclareAbstractInputPort("observation", AbstractValue.Make(Observation.empty()))
         if source == "ground_truth":
-            self.DeclareAbstractInputPort("goal_pose", AbstractValue.Make(RigidTransform()))
-            self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+            self._goal_port = self.DeclareAbstractInputPort("goal_pose", AbstractValue.Make(RigidTransform()))
+            self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         else:
-            self.DeclareAbstractInputPort("goal_cloud", AbstractValue.Make(np.zeros((0, 3))))
-        self.DeclareAbstractOutputPort("observation", lambda: AbstractValue.Make(dict()), self._calc)
-        self.DeclareVectorOutputPort("goal_distance", BasicVector(1), self._calc_distance)
+            self._goal_port = self.DeclareAbstractInputPort("goal_cloud", AbstractValue.Make(np.zeros((0, 3))))
+        empty = FlowEstimate(np.zeros((0, 3), np.float32), float("nan"))
+        self._estimate = self.DeclareCacheEntry(
+            "flow_estimate", ValueProducer(allocate=lambda: AbstractValue.Make(empty), calc=self._calc_estimate),
+            {self.all_input_ports_ticket()})
+        self.DeclareAbstractOutputPort(
+            "observation", lambda: AbstractValue.Make(Observation.empty()),
+            lambda ctx, out: out.set_value(self._obs_port.Eval(ctx).with_flow(self._estimate.Eval(ctx).flow_n3)),
+            {self._estimate.ticket()})
+        self.DeclareVectorOutputPort("goal_distance", BasicVector(1),
+                                     lambda ctx, out: out.SetAtIndex(0, self._estimate.Eval(ctx).distance),
+                                     {self._estimate.ticket()})
 
-    def _calc(self, context: Context, output) -> None:
-        obs = dict(self.GetInputPort("observation").Eval(context))
+    def _calc_estimate(self, context: Context, output) -> None:
+        obs = self._obs_port.Eval(context)
         if self._source == "ground_truth":
-            X_WO = self.GetInputPort("body_poses").Eval(context)[self._body].GetAsMatrix4()
-            X_WG = self.GetInputPort("goal_pose").Eval(context).GetAsMatrix4()
-            obs["flow"] = ground_truth_flow(obs["points"], X_WO, X_WG, obs["object_mask"])
+            X_WO = self._poses_port.Eval(context)[self._body].GetAsMatrix4()
+            estimate = estimate_goal_flow(obs, X_WO=X_WO, X_WG=self._goal_port.Eval(context).GetAsMatrix4())
         else:
-            goal = np.asarray(self.GetInputPort("goal_cloud").Eval(context))
-            obj = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
-            try:
-                T = register(obs["points"][obj], goal, self._registration).T_goal_obs
-                obs["flow"] = registration_flow(obs["points"], obs["object_mask"], T)
-            except ValueError:
-                obs["flow"] = np.zeros_like(obs["points"])
-        output.set_value(obs)
-
-    def _calc_distance(self, context: Context, output: BasicVector) -> None:
-        obs = self.get_output_port(0).Eval(context)
-        output.SetAtIndex(0, mean_flow_distance(obs["flow"], obs["object_mask"]))
+            estimate = estimate_goal_flow(obs, goal_cloud_m3=np.asarray(self._goal_port.Eval(context)),
+                                          registration_config=self._registration)
+        output.set_value(estimate)

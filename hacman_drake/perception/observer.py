@@ -9,27 +9,18 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I
 
-from hacman_drake.perception.point_cloud import (
-    CameraFrame,
-    PerceptionConfig,
-    SegmentedCloud,
-    add_point_noise,
-    apply_depth_dropout,
-    fixed_size_observation,
-    object_region_box,
-    segment_and_downsample,
-    workspace_box,
-)
+from hacman_drake.perception.observation import Observation
+from hacman_drake.perception.point_cloud import CameraFrame, PerceptionConfig, SegmentedCloud, Segmentation, observe
 from hacman_drake.scenario import BinBounds, CameraSpec
 from hacman_drake.station.cameras import intrinsics
 
 
 class PointCloudObserver(LeafSystem):
     """Inputs `{camera}.depth_image`, `{camera}.label_image`, `{camera}.X_WC` per camera;
-    output `observation`: dict of fixed-size arrays (points, normals, object_mask, valid).
+    outputs `observation` (Observation, fixed size) and `segmented_cloud` (before sampling).
 
     Segmentation by label when `object_labels` is given (simulation), else by the bin crop.
     Sampling is seeded by (seed, simulated time in ms), so replays are bit-identical.
@@ -48,58 +39,53 @@ class PointCloudObserver(LeafSystem):
         self._cameras = cameras
         self._K = [intrinsics(c) for c in cameras]
         self._config = config
-        self._object_labels = object_labels
         # The sampling seed is a parameter so an env can vary it per episode through the context.
         self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed)]))
         self._use_labels = use_labels and object_labels is not None
-        self._workspace = workspace_box(bin_bounds.lower, bin_bounds.upper)
-        self._object_region = object_region_box(bin_bounds.lower, bin_bounds.upper)
+        self._segmentation = Segmentation.for_bin(bin_bounds.lower, bin_bounds.upper,
+                                                  object_labels if self._use_labels else None)
+        self._depth_ports, self._label_ports, self._pose_ports = [], [], []
         for c in cameras:
-            self.DeclareAbstractInputPort(f"{c.name}.depth_image", AbstractValue.Make(ImageDepth32F()))
+            self._depth_ports.append(self.DeclareAbstractInputPort(f"{c.name}.depth_image", AbstractValue.Make(ImageDepth32F())))
             if self._use_labels:
-                self.DeclareAbstractInputPort(f"{c.name}.label_image", AbstractValue.Make(ImageLabel16I()))
-            self.DeclareAbstractInputPort(f"{c.name}.X_WC", AbstractValue.Make(RigidTransform()))
-        self.DeclareAbstractOutputPort("observation", lambda: AbstractValue.Make(dict()), self._calc_observation)
-        self.DeclareAbstractOutputPort("segmented_cloud", lambda: AbstractValue.Make(SegmentedCloud(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))), self._calc_cloud)
+                self._label_ports.append(self.DeclareAbstractInputPort(f"{c.name}.label_image", AbstractValue.Make(ImageLabel16I())))
+            self._pose_ports.append(self.DeclareAbstractInputPort(f"{c.name}.X_WC", AbstractValue.Make(RigidTransform())))
+        # One evaluation gives both outputs: the observation and the cloud it was sampled from.
+        self._result = self.DeclareCacheEntry(
+            "observation_and_cloud",
+            ValueProducer(allocate=lambda: AbstractValue.Make((Observation.empty(), _EMPTY_CLOUD)), calc=self._calc_result),
+            {self.all_input_ports_ticket(), self.all_parameters_ticket(), self.time_ticket()})
+        self._observation_port = self.DeclareAbstractOutputPort(
+            "observation", lambda: AbstractValue.Make(Observation.empty()),
+            lambda ctx, out: out.set_value(self._result.Eval(ctx)[0]), {self._result.ticket()})
+        self._cloud_port = self.DeclareAbstractOutputPort(
+            "segmented_cloud", lambda: AbstractValue.Make(_EMPTY_CLOUD),
+            lambda ctx, out: out.set_value(self._result.Eval(ctx)[1]), {self._result.ticket()})
 
     def set_sampling_seed(self, context: Context, seed: int) -> None:
         context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed % (2**31)))
+
+    def get_observation_output_port(self):
+        return self._observation_port
 
     @property
     def config(self) -> PerceptionConfig:
         return self._config
 
-    def _rng(self, context: Context, stream: int) -> np.random.Generator:
-        seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
-        return np.random.default_rng([seed, int(round(context.get_time() * 1000.0)), stream])
-
     def frames(self, context: Context) -> list[CameraFrame]:
+        """The cameras' images as perception's frames (no noise: observe() adds it)."""
         frames = []
-        cfg = self._config
-        noise_rng = self._rng(context, 1)
-        for c, K in zip(self._cameras, self._K):
-            depth = np.asarray(self.GetInputPort(f"{c.name}.depth_image").Eval(context).data)[..., 0]
+        for k, (c, K) in enumerate(zip(self._cameras, self._K)):
+            depth = np.asarray(self._depth_ports[k].Eval(context).data)[..., 0]
             if depth.shape != (c.height, c.width):
                 raise ValueError(f"{c.name}: depth image is {depth.shape[1]}x{depth.shape[0]}, expected {c.width}x{c.height}")
-            depth = apply_depth_dropout(depth, cfg.depth_dropout_patches, cfg.depth_dropout_size, noise_rng)
-            label = None
-            if self._use_labels:
-                label = np.asarray(self.GetInputPort(f"{c.name}.label_image").Eval(context).data)[..., 0]
-            X_WC = self.GetInputPort(f"{c.name}.X_WC").Eval(context).GetAsMatrix4()
-            frames.append(CameraFrame(depth, K, X_WC, label))
+            label = np.asarray(self._label_ports[k].Eval(context).data)[..., 0] if self._use_labels else None
+            frames.append(CameraFrame(depth, K, self._pose_ports[k].Eval(context).GetAsMatrix4(), label))
         return frames
 
-    def _calc_cloud(self, context: Context, output) -> None:
-        cloud = segment_and_downsample(
-            self.frames(context),
-            *self._workspace,
-            self._config,
-            object_labels=self._object_labels if self._use_labels else None,
-            object_region=None if self._use_labels else self._object_region,
-        )
-        output.set_value(cloud)
+    def _calc_result(self, context: Context, output) -> None:
+        seed = int(context.get_numeric_parameter(self._seed_index).GetAtIndex(0))
+        output.set_value(observe(self.frames(context), self._config, self._segmentation, seed, context.get_time()))
 
-    def _calc_observation(self, context: Context, output) -> None:
-        cloud = self.get_output_port(1).Eval(context)
-        obs = fixed_size_observation(cloud, self._config, self._rng(context, 0))
-        output.set_value(add_point_noise(obs, self._config.point_noise_std, self._rng(context, 2)))
+
+_EMPTY_CLOUD = SegmentedCloud(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))

@@ -11,6 +11,8 @@ import dataclasses as dc
 import numpy as np
 import open3d as o3d
 
+from hacman_drake.perception.observation import Observation
+
 # Drake's label for pixels that see no geometry, and for geometry without a label.
 LABEL_EMPTY = 32766
 LABEL_DONT_CARE = 32764
@@ -198,12 +200,12 @@ def apply_depth_dropout(depth_hw: np.ndarray, patches: int, size: int, rng: np.r
     return out
 
 
-def add_point_noise(obs: dict[str, np.ndarray], std: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def add_point_noise(obs: Observation, std: float, rng: np.random.Generator) -> Observation:
     """Gaussian jitter on the valid points only, so padding stays at the origin."""
     if std <= 0.0:
         return obs
-    valid = obs["valid"] > 0.5
-    obs["points"][valid] += rng.normal(0.0, std, size=(int(valid.sum()), 3)).astype(np.float32)
+    valid = obs.valid_n > 0.5
+    obs.points_n3[valid] += rng.normal(0.0, std, size=(int(valid.sum()), 3)).astype(np.float32)
     return obs
 
 
@@ -213,7 +215,7 @@ def _choose(count: int, k: int, rng: np.random.Generator) -> np.ndarray:
     return np.sort(rng.choice(count, size=k, replace=False))
 
 
-def fixed_size_observation(cloud: SegmentedCloud, config: PerceptionConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def fixed_size_observation(cloud: SegmentedCloud, config: PerceptionConfig, rng: np.random.Generator) -> Observation:
     """Object points first, then background, each sampled or zero-padded to its configured size."""
     n_obj, n_bg = config.num_object_points, config.num_background_points
     n = n_obj + n_bg
@@ -229,4 +231,42 @@ def fixed_size_observation(cloud: SegmentedCloud, config: PerceptionConfig, rng:
     valid[: len(oi)] = 1.0
     points[n_obj : n_obj + len(bi)] = cloud.background_points_m3[bi]
     valid[n_obj : n_obj + len(bi)] = 1.0
-    return {"points": points, "normals": normals, "object_mask": object_mask, "valid": valid}
+    return Observation(points, normals, object_mask, valid)
+
+
+@dc.dataclass(frozen=True)
+class Segmentation:
+    """How the object is told from the background: by label (simulation) or by the bin crop (hardware)."""
+
+    workspace: tuple[np.ndarray, np.ndarray]  # the box kept as background
+    object_labels: frozenset[int] | None = None
+    object_region: tuple[np.ndarray, np.ndarray] | None = None  # used when there are no labels
+
+    @classmethod
+    def for_bin(cls, lower: np.ndarray, upper: np.ndarray, object_labels: set[int] | None = None) -> "Segmentation":
+        if object_labels is not None:
+            return cls(workspace_box(lower, upper), frozenset(object_labels))
+        return cls(workspace_box(lower, upper), None, object_region_box(lower, upper))
+
+
+def observation_rng(seed: int, time_s: float, stream: int) -> np.random.Generator:
+    """Sampling randomness keyed by (seed, simulated time in ms, stream): replays are bit-identical
+    and each engine draws the same numbers at the same simulated time."""
+    return np.random.default_rng([int(seed), int(round(time_s * 1000.0)), stream])
+
+
+SAMPLING_STREAM, DROPOUT_STREAM, NOISE_STREAM = 0, 1, 2
+
+
+def observe(frames: list[CameraFrame], config: PerceptionConfig, segmentation: Segmentation, seed: int,
+            time_s: float) -> tuple[Observation, SegmentedCloud]:
+    """Camera frames -> the observation, the one path every engine and the hardware build share:
+    depth dropout -> segment, voxelise, normals -> fixed-size sample -> point noise."""
+    drop_rng = observation_rng(seed, time_s, DROPOUT_STREAM)
+    frames = [dc.replace(f, depth_hw=apply_depth_dropout(f.depth_hw, config.depth_dropout_patches,
+                                                         config.depth_dropout_size, drop_rng)) for f in frames]
+    labels = None if segmentation.object_labels is None else set(segmentation.object_labels)
+    cloud = segment_and_downsample(frames, *segmentation.workspace, config, object_labels=labels,
+                                   object_region=None if labels is not None else segmentation.object_region)
+    obs = fixed_size_observation(cloud, config, observation_rng(seed, time_s, SAMPLING_STREAM))
+    return add_point_noise(obs, config.point_noise_std, observation_rng(seed, time_s, NOISE_STREAM)), cloud

@@ -74,10 +74,3 @@ def registration_flow(points_n3: np.ndarray, object_mask_n: np.ndarray, T_goal_o
     """Flow T p - p on object points, zero elsewhere (same layout as ground-truth flow)."""
     target = points_n3 @ T_goal_obs[:3, :3].T + T_goal_obs[:3, 3]
     return ((target - points_n3) * (object_mask_n[:, None] > 0.5)).astype(np.float32)
-
-
-def pose_error(T_est: np.ndarray, T_true: np.ndarray) -> tuple[float, float]:
-    """(translation error m, rotation error deg) between two 4x4 transforms."""
-    dT = np.linalg.inv(T_true) @ T_est
-    angle = np.degrees(np.arccos(np.clip((np.trace(dT[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)))
-    return float(np.linalg.norm(T_est[:3, 3] - T_true[:3, 3])), float(angle)

@@ -17,7 +17,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--variant", default="single-planar", help="task variant (planar / 6D goals)")
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--max-steps", type=int, default=10)
-    p.add_argument("--seed", type=int, default=0, help="episode i uses seed + i, as `hacman-drake eval`")
+    p.add_argument("--seed", type=int, default=0,
+                   help="episode i is drawn from its own generator seeded seed + i; eval seeds its envs differently, so the episodes are not the same ones (models/checkpoints/single-planar/RUN_VS_EVAL.md)")
     p.add_argument("--device", default="auto")
     p.add_argument("--goal-source", choices=["ground_truth", "registration"], default="ground_truth",
                    help="goal flow from ground truth, or from registration to a goal cloud recorded at reset")
@@ -27,7 +28,7 @@ def add_parser(subparsers) -> None:
 
 
 def _policy(args):
-    from hacman_drake.policy.checkpoint_policy import GreedyCheckpointPolicy, find_default_checkpoint
+    from hacman_drake.policy.checkpoint_policy import find_default_checkpoint, load_greedy_policy
     from hacman_drake.policy.scripted import ScriptedPolicy
 
     if args.policy == "scripted":
@@ -37,15 +38,15 @@ def _policy(args):
         raise SystemExit("hacman-drake run: no --checkpoint given and no shipped checkpoint under models/checkpoints/")
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
-    return f"checkpoint {path}", GreedyCheckpointPolicy(path, device=args.device)
+    return f"checkpoint {path}", load_greedy_policy(path, device=args.device)
 
 
 def run_command(args: argparse.Namespace) -> int:
     import json
 
-    from hacman_drake.envs.episodes import sample_episode
+    from hacman_drake.task.episodes import sample_episode
     from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS, PoseAlignmentConfig
-    from hacman_drake.learning.evaluate import wilson_interval
+    from hacman_drake.task.summary import summarize
     from hacman_drake.objects.dataset import load_object_set
     from hacman_drake.policy.run_loop import PolicyRunner
     from hacman_drake.scenario import load_scenario
@@ -79,30 +80,29 @@ def run_command(args: argparse.Namespace) -> int:
               f"final goal distance {100 * res.goal_distance:.1f} cm, success {res.success}"
               + (f" ({res.failure})" if res.failure else "") + truth)
         if i == 0:
-            for k, (cmap, obs) in enumerate(zip(res.critic_maps, res.observations)):
+            for k, cmap in enumerate(res.critic_maps):
                 if cmap is not None:
-                    plot_critic_map(cmap, obs, out / f"critic_map_ep0_step{k}.png", f"episode 0, decision {k}")
+                    plot_critic_map(cmap, out / f"critic_map_ep0_step{k}.png", f"episode 0, decision {k}")
                     if meshcat is not None:
-                        show_critic_map(meshcat, cmap, obs)
-    k = sum(r.success for r in results)
-    lo, hi = wilson_interval(k, len(results))
-    k_true = sum(r.true_success for r in results)
+                        show_critic_map(meshcat, cmap)
+    stats = summarize([r.record() for r in results])
+    k, k_true, n = stats["successes"], stats["actual_successes"], stats["episodes"]
+    lo, hi = stats["ci95"]
     summary = {
-        "policy": name, "object_set": args.object, "variant": args.variant, "episodes": len(results),
+        "policy": name, "object_set": args.object, "variant": args.variant, "episodes": n,
         "goal_source": args.goal_source,
-        "success_rate": k / len(results), "ci95": [lo, hi],
+        "success_rate": stats["success_rate"], "ci95": stats["ci95"],
         # the paper's Table 7: flow success (what the robot believes) vs actual success (ground truth)
-        "actual_success_rate": k_true / len(results), "actual_ci95": list(wilson_interval(k_true, len(results))),
+        "actual_success_rate": stats["actual_success_rate"], "actual_ci95": stats["actual_ci95"],
         "mean_final_goal_distance_m": float(np.nanmean([r.goal_distance for r in results])),
-        "episodes_detail": [{"seed": args.seed + i, "object": r.object_name, "steps": r.steps, "success": r.success,
-                             "goal_distance": r.goal_distance, "true_success": r.true_success,
-                             "true_goal_distance": r.true_goal_distance, "failure": r.failure} for i, r in enumerate(results)],
+        "per_category": stats["per_category"],
+        "episodes_detail": [{"seed": args.seed + i, **r.record()} for i, r in enumerate(results)],
     }
     (out / "run_results.json").write_text(json.dumps(summary, indent=2))
     if args.goal_source == "registration":
         alo, ahi = summary["actual_ci95"]
-        print(f"flow success {k}/{len(results)}, actual success {k_true}/{len(results)} (95% CI {alo:.2f}-{ahi:.2f})")
-    print(f"success {k}/{len(results)} = {k / len(results):.2f} (95% CI {lo:.2f}-{hi:.2f}); "
+        print(f"flow success {k}/{n}, actual success {k_true}/{n} (95% CI {alo:.2f}-{ahi:.2f})")
+    print(f"success {k}/{n} = {stats['success_rate']:.2f} (95% CI {lo:.2f}-{hi:.2f}); "
           f"mean final goal distance {100 * summary['mean_final_goal_distance_m']:.1f} cm; wrote {out}/run_results.json")
     if args.meshcat:
         try:

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hacman_drake.policy.decision import Decision
+
 
 def scripted_push_action(obs: dict[str, np.ndarray], reach_overshoot: float = 0.01, push_span: float = 0.06) -> dict:
     """Pick the object point whose normal faces most against the mean horizontal goal flow, at mid-height,
@@ -36,8 +38,5 @@ def scripted_push_action(obs: dict[str, np.ndarray], reach_overshoot: float = 0.
 class ScriptedPolicy:
     """The scripted push with the `decide` interface of learned policies (no critic map)."""
 
-    def decide(self, obs: dict[str, np.ndarray]) -> tuple[dict, dict | None]:
-        return scripted_push_action(obs), None
-
-    def __call__(self, obs: dict[str, np.ndarray]) -> dict:
-        return scripted_push_action(obs)
+    def decide(self, obs: dict[str, np.ndarray]) -> Decision:
+        return Decision(scripted_push_action(obs))

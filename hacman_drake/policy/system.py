@@ -9,26 +9,28 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.systems.framework import Context, LeafSystem, State
 
-from hacman_drake.control.primitive import PrimitiveCommand
+from hacman_drake.control.primitive import ExecutorStatus, PrimitiveCommand
 from hacman_drake.envs.spaces import InvalidActionError, validate_action
+from hacman_drake.perception.observation import Observation
 
 
 class HACManPolicy(LeafSystem):
-    """Inputs: `observation` (dict with flow), `executor.status` (5). Outputs: `command`
-    (PrimitiveCommand or None), `critic_map` (dict or None), `decisions` (count).
+    """Inputs: `observation` (Observation with flow), `executor.status` (ExecutorStatus vector).
+    Outputs: `command` (PrimitiveCommand or None), `critic_map` (CriticMap or None), `decisions`
+    (count, budget).
 
-    `policy` is any object with `decide(obs) -> (action, critic_map | None)`, e.g.
-    GreedyCheckpointPolicy or ScriptedPolicy. It makes at most `budget` decisions (state, set
+    `policy` is any object with `decide(obs_dict) -> Decision` (policy/decision.py), e.g. the
+    checkpoint's HybridPolicy or ScriptedPolicy. It makes at most `budget` decisions (state, set
     per episode), so a runner can let the object settle before the first one.
     """
 
     def __init__(self, policy, period: float = 0.01, budget: int = 10**9):
         super().__init__()
         self._policy = policy
-        self.DeclareAbstractInputPort("observation", AbstractValue.Make(dict()))
-        self.DeclareVectorInputPort("executor.status", 5)
+        self._obs_port = self.DeclareAbstractInputPort("observation", AbstractValue.Make(Observation.empty()))
+        self._status_port = self.DeclareVectorInputPort("executor.status", ExecutorStatus.SIZE)
         self._command = self.DeclareAbstractState(AbstractValue.Make(None))
         self._critic = self.DeclareAbstractState(AbstractValue.Make(None))
         self._count = self.DeclareDiscreteState([0.0, float(budget)])  # decisions made, budget
@@ -47,25 +49,23 @@ class HACManPolicy(LeafSystem):
         context.get_mutable_discrete_state(self._count).SetAtIndex(1, float(budget))
 
     def _decide(self, context: Context, state: State) -> None:
-        status = self.get_input_port(1).Eval(context)
-        idle, last_done = status[1] > 0.5, int(status[3])
+        status = ExecutorStatus.from_vector(self._status_port.Eval(context))
         pending = context.get_abstract_state(self._command).get_value()
         count, budget = (int(v) for v in context.get_discrete_state(self._count).value())
-        if not idle or (pending is not None and last_done != pending.command_id):
+        if not status.idle or (pending is not None and status.command_id != pending.command_id):
             return  # executor busy, or has not yet taken our last command
         if count >= budget:
             return
-        obs = self.get_input_port(0).Eval(context)
-        if not np.any((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)):
+        obs: Observation = self._obs_port.Eval(context)
+        if not np.any(obs.object_points_mask):
             return  # nothing to touch: hold (the episode runner reports the failure)
-        action, critic_map = self._policy.decide(obs)
+        obs_dict = obs.as_dict()
+        decision = self._policy.decide(obs_dict)
         try:
-            idx, motion = validate_action(action, obs)
+            idx, motion = validate_action(decision.action, obs_dict)
         except InvalidActionError as err:  # a policy bug must never become a gripper motion
             raise RuntimeError(f"policy produced an invalid action: {err}") from err
-        cmd = PrimitiveCommand(count + 1, obs["points"][idx].astype(float), obs["normals"][idx].astype(float), motion)
+        cmd = PrimitiveCommand(count + 1, obs.points_n3[idx].astype(float), obs.normals_n3[idx].astype(float), motion)
         state.get_mutable_abstract_state(self._command).set_value(cmd)
-        if critic_map is not None:  # keep what the decision saw, for pictures and logs
-            critic_map = {**critic_map, "observation": obs}
-        state.get_mutable_abstract_state(self._critic).set_value(critic_map)
+        state.get_mutable_abstract_state(self._critic).set_value(decision.critic_map)
         state.get_mutable_discrete_state(self._count).SetFromVector([count + 1.0, float(budget)])

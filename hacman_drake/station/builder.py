@@ -7,7 +7,6 @@ a sensor. A hardware build exports the same non-cheat ports.
 
 from __future__ import annotations
 
-import dataclasses as dc
 
 from pydrake.geometry import (
     ClippingRange,
@@ -27,31 +26,16 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, ModelInstanceIndex
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from hacman_drake.control.impedance import GripperImpedanceController
 from hacman_drake.scenario import CameraSpec, Scenario
 from hacman_drake.station.cameras import camera_pose_look_at
+from hacman_drake.station.hardware import MakeHardwareStationInterface
+from hacman_drake.station.station import Station, StationError  # noqa: F401 (re-exported)
 
 RENDERER = "vtk"
-
-
-class StationError(RuntimeError):
-    """The scenario cannot be built into a station (missing file, malformed model)."""
-
-
-@dc.dataclass
-class Station:
-    """The built diagram plus handles a simulation user needs (plant, bodies); hardware builds have no plant."""
-
-    diagram: Diagram
-    scenario: Scenario
-    plant: MultibodyPlant | None = None
-    scene_graph: SceneGraph | None = None
-    object_body: Body | None = None
-    gripper: ModelInstanceIndex | None = None
-    meshcat_visualizer: MeshcatVisualizer | None = None
 
 
 def _add_model(parser: Parser, path: str, what: str) -> ModelInstanceIndex:
@@ -104,8 +88,6 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     sim-only outputs: cheat.body_poses, cheat.query_object, cheat.contact_results
     """
     if hardware:
-        from hacman_drake.station.hardware import MakeHardwareStationInterface
-
         return MakeHardwareStationInterface(scenario, lcm)
 
     builder = DiagramBuilder()

@@ -27,6 +27,7 @@ from pydrake.systems.primitives import ConstantValueSource
 from pydrake.systems.sensors import ImageDepth32F
 
 from hacman_drake.scenario import CameraSpec, Scenario
+from hacman_drake.station.station import Station
 from hacman_drake.station.cameras import camera_pose_look_at
 from hacman_drake.station.lcm_messages import decode_depth, decode_status, encode_command
 
@@ -121,8 +122,6 @@ class GripperCommandSender(LeafSystem):
 
 def MakeHardwareStationInterface(scenario: Scenario, lcm: DrakeLcmInterface | None = None):
     """The hardware station diagram (see module docstring); returns a Station with no plant."""
-    from hacman_drake.station.builder import Station
-
     hw = scenario.hardware
     lcm = lcm or DrakeLcm(hw.lcm_url)
     builder = DiagramBuilder()

@@ -18,16 +18,17 @@ from __future__ import annotations
 
 import csv
 import dataclasses as dc
-import math
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from hacman_drake.control.primitive import PrimitiveCommand
+from hacman_drake.policy.decision import Decision, Policy
+from hacman_drake.poses import pose_error
+from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
 ENGINES = ("drake", "mujoco")
-Policy = Callable[[dict], dict]
 
 
 @dc.dataclass
@@ -77,41 +78,6 @@ class ReplayStep:
     substituted: bool  # action mode: the index was not an object point in the replaying cloud
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial rate (sane at 0 and n, unlike the normal one)."""
-    if n == 0:
-        return (float("nan"), float("nan"))
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def mean_interval(x: np.ndarray) -> tuple[float, float, float]:
-    """Mean and its 95% Student-t interval."""
-    from scipy.stats import t as student_t
-
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    if len(x) == 0:
-        return (float("nan"),) * 3
-    m = float(x.mean())
-    if len(x) < 2:
-        return (m, float("nan"), float("nan"))
-    h = float(student_t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    return (m, m - h, m + h)
-
-
-def mcnemar_exact(only_a: int, only_b: int) -> float:
-    """Two-sided exact McNemar p-value from the discordant pairs (one engine succeeds, the other not)."""
-    n = only_a + only_b
-    if n == 0:
-        return 1.0
-    k = min(only_a, only_b)
-    return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n)
-
-
 def paired_outcomes(result: "CrosscheckResult") -> dict:
     """Per seed, success in both / Drake only / twin only / neither, and the McNemar p-value."""
     d = {e.seed: e.success for e in result.episodes["drake"]}
@@ -127,9 +93,8 @@ def paired_outcomes(result: "CrosscheckResult") -> dict:
 
 def pose_divergence(Xa: np.ndarray, Xb: np.ndarray) -> tuple[float, float]:
     """(translation in cm, rotation angle in degrees) between two 4x4 poses."""
-    dt = float(np.linalg.norm(Xa[:3, 3] - Xb[:3, 3])) * 100.0
-    c = (np.trace(Xa[:3, :3].T @ Xb[:3, :3]) - 1.0) / 2.0
-    return dt, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+    dt, dr = pose_error(Xa, Xb)
+    return 100.0 * dt, dr
 
 
 class RandomPushPolicy:
@@ -142,18 +107,18 @@ class RandomPushPolicy:
     def reset(self, seed: int) -> None:
         self._rng = np.random.default_rng([seed, 7])
 
-    def __call__(self, obs: dict) -> dict:
+    def decide(self, obs: dict) -> Decision:
         idx = np.flatnonzero((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5))
-        return {"point": int(self._rng.choice(idx)), "motion": self._rng.uniform(-1, 1, 3).astype(np.float32)}
+        return Decision({"point": int(self._rng.choice(idx)), "motion": self._rng.uniform(-1, 1, 3).astype(np.float32)})
 
 
 def make_policy(config: CrosscheckConfig) -> Policy:
     if config.policy == "random":
         return RandomPushPolicy(config.seed)
     if config.policy == "scripted":
-        from hacman_drake.policy.scripted import scripted_push_action
+        from hacman_drake.policy.scripted import ScriptedPolicy
 
-        return scripted_push_action
+        return ScriptedPolicy()
     if config.policy == "checkpoint":
         if not config.checkpoint:
             raise ValueError("--policy checkpoint needs --checkpoint PATH")
@@ -181,7 +146,7 @@ def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
     success, failure, dist = bool(info["success"]), "", float(info["goal_distance"])
     done = success
     while not done:
-        action = policy(obs)
+        action = policy.decide(obs).action
         idx = int(action["point"])
         contact, normal = obs["points"][idx].astype(float).copy(), obs["normals"][idx].astype(float).copy()
         obs, _, terminated, truncated, info = env.step(action)
@@ -197,22 +162,6 @@ def _nearest_object_point(obs: dict, p: np.ndarray) -> int:
     return int(idx[np.argmin(np.linalg.norm(obs["points"][idx] - p, axis=1))])
 
 
-def _teleport_object(backend, X_WO: np.ndarray) -> None:
-    """Object at X_WO and at rest, in either backend."""
-    from hacman_drake.twin.backend import MujocoBackend
-
-    if isinstance(backend, MujocoBackend):
-        backend.set_object_pose(X_WO)  # zeroes its velocity
-        return
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.math import SpatialVelocity
-
-    st = backend.task_diagram.station
-    ctx = st.plant.GetMyMutableContextFromRoot(backend.simulator.get_mutable_context())
-    st.plant.SetFreeBodyPose(ctx, st.object_body, RigidTransform(X_WO))
-    st.plant.SetFreeBodySpatialVelocity(ctx, st.object_body, SpatialVelocity(np.zeros(3), np.zeros(3)))
-
-
 def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
     """Replay `source`'s steps in `env` (the other engine) from the same seed; compare poses."""
     obs, _ = env.reset(seed=source.seed)
@@ -222,7 +171,7 @@ def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
         substituted = False
         if mode in ("command", "resync"):
             if mode == "resync":
-                _teleport_object(backend, source.X_WO0 if k == 0 else source.steps[k - 1].X_WO)
+                backend.set_object_pose(source.X_WO0 if k == 0 else source.steps[k - 1].X_WO)  # at rest
             outcome = backend.execute(PrimitiveCommand(k + 1, s.contact, s.normal, s.motion))
             executed = outcome.executed
         else:
@@ -275,8 +224,8 @@ def run_crosscheck(config: CrosscheckConfig, log: Callable[[str], None] = print)
 def closed_loop_rows(result: CrosscheckResult) -> list[dict]:
     rows = []
     for engine, eps in result.episodes.items():
-        n, k = len(eps), sum(e.success for e in eps)
-        lo, hi = wilson_interval(k, n)
+        stats = summarize([{"success": e.success, "goal_distance": e.final_goal_distance} for e in eps])
+        n, k, (lo, hi) = stats["episodes"], stats["successes"], stats["ci95"]
         dist = np.array([e.final_goal_distance for e in eps]) * 100.0
         m, mlo, mhi = mean_interval(dist)
         steps = mean_interval(np.array([len(e.steps) for e in eps], float))

@@ -1,11 +1,12 @@
-"""One object's MuJoCo world: the model, the gripper's impedance law, and the primitive driver.
+"""One object's MuJoCo world: the model, the gripper's impedance law, and the `TaskWorld` protocol.
 
 The primitive is the project's own `PrimitiveExecutor` (a Drake LeafSystem used here as a plain
 state machine: its periodic update is evaluated on its own context every control period), so
-the twin runs the very same phases, timings, yaw alignment and retreat as the Drake station.
-The driver loop and its teleports copy `station.sim_driver.run_primitive` step for step,
-including Drake's timing: at each 10 ms tick the physics advances with the desired state the
-executor held *before* that tick's update (simultaneous discrete updates in Drake).
+the twin runs the very same phases, timings, yaw alignment and retreat as the Drake station, and
+the very same driver (control/driver.py) runs it. Time follows Drake's: at each 10 ms tick the
+physics advances with the desired state the executor held *before* that tick's update
+(simultaneous discrete updates in Drake). Observations come from ray-cast depth and label
+images at Drake's camera poses through the same `perception.point_cloud.observe`.
 
 Control law, every MuJoCo step (between mj_step1 and mj_step2, so M and the bias are current):
     tau = M_gg(q) (kp (q_d - q) + kd (v_d - v)) + qfrc_bias_g
@@ -18,9 +19,14 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from hacman_drake.control.primitive import Phase, PrimitiveCommand, PrimitiveConfig, PrimitiveExecutor
+import time
+
+from hacman_drake.control.driver import SimulationError
+from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig, PrimitiveExecutor
+from hacman_drake.perception.observation import Observation
+from hacman_drake.perception.point_cloud import CameraFrame, PerceptionConfig, SegmentedCloud, Segmentation, observe
+from hacman_drake.poses import quat_to_matrix
 from hacman_drake.scenario import Scenario
-from hacman_drake.station.sim_driver import PrimitiveOutcome, SimulationError
 from hacman_drake.twin.mjcf import (
     COLLISION_GROUP,
     GRIPPER,
@@ -31,12 +37,16 @@ from hacman_drake.twin.mjcf import (
     object_body_name,
     object_pose7,
 )
-from hacman_drake.twin.scene import TaskScene, quat_to_matrix
+from hacman_drake.twin.raycast import RayCamera
+from hacman_drake.twin.scene import TaskScene
 
 
 class TwinWorld:
-    def __init__(self, scene: TaskScene, scenario: Scenario, primitive: PrimitiveConfig, physics: TwinPhysics):
+    def __init__(self, scene: TaskScene, scenario: Scenario, primitive: PrimitiveConfig, physics: TwinPhysics,
+                 perception: PerceptionConfig | None = None):
         self.scene = scene
+        self.scenario = scenario
+        self.perception = perception or PerceptionConfig()
         self.physics = physics
         self.xml = emit_mjcf(scene, physics)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -59,7 +69,7 @@ class TwinWorld:
         self.period = period
         self.executor = PrimitiveExecutor(primitive, self.home)
         self._ex_ctx = self.executor.CreateDefaultContext()
-        self.executor.get_input_port(0).FixValue(self._ex_ctx, None)
+        self.executor.get_command_input_port().FixValue(self._ex_ctx, None)
         self._ex_initial = self._ex_ctx.Clone()
 
         names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
@@ -74,23 +84,32 @@ class TwinWorld:
         self._Ma = np.zeros(m.nv)
         self.time = 0.0
         self._next_tick = 0
+        self._cameras = [RayCamera.from_spec(c) for c in scenario.cameras]
+        self._segmentation = Segmentation.for_bin(scenario.bin_bounds.lower, scenario.bin_bounds.upper,
+                                                  {int(self.object_body)})
+        self._sampling_seed = 0
 
-    @property
     def executor_context(self):
-        """The executor's own context (drive it by hand in tests, as sim_driver does Drake's)."""
+        """The executor's own context at the world's time (the driver and tests drive it by hand)."""
+        self._ex_ctx.SetTime(self.time)
         return self._ex_ctx
 
+    def command(self, command: PrimitiveCommand | None) -> None:
+        self.executor.get_command_input_port().FixValue(self._ex_ctx, command)
+
     # -- state -------------------------------------------------------------------------------------
-    def reset(self, X_WO: np.ndarray) -> None:
-        m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)
-        d.qpos[self._oq : self._oq + 7] = object_pose7(np.asarray(X_WO, float))
-        self.set_gripper(self.home)
+    def restore_initial(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
         self._ex_ctx.SetTimeStateAndParametersFrom(self._ex_initial)
-        self.executor.get_input_port(0).FixValue(self._ex_ctx, None)
+        self.command(None)
         self.time = 0.0
         self._next_tick = 0
-        mujoco.mj_forward(m, d)
+
+    def set_sampling_seed(self, seed: int) -> None:
+        self._sampling_seed = int(seed) % (2**31)
+
+    def initialize(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
 
     def set_gripper(self, pose6: np.ndarray) -> None:
         self.data.qpos[self._gq] = pose6
@@ -113,7 +132,8 @@ class TwinWorld:
         self.data.qvel[self._ov : self._ov + 6] = 0.0
         mujoco.mj_kinematics(self.model, self.data)
 
-    def object_is_still(self, config: PrimitiveConfig) -> bool:
+    def object_is_still(self) -> bool:
+        config = self.executor.config
         v = self.data.qvel[self._ov : self._ov + 6]  # world linear velocity of the origin, body angular
         return bool(np.linalg.norm(v[:3]) < config.settled_speed and np.linalg.norm(v[3:]) < config.settled_angular_speed)
 
@@ -154,40 +174,35 @@ class TwinWorld:
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise SimulationError("non-finite MuJoCo state during the primitive")
 
-    # -- the primitive (mirrors station.sim_driver.run_primitive) ------------------------------------
-    def run_primitive(self, command: PrimitiveCommand, max_iterations: int = 1000) -> PrimitiveOutcome:
-        ex, ctx, cfg = self.executor, self._ex_ctx, self.executor.config
-        period = cfg.update_period
-        t_start = self.time
-        ex.get_input_port(0).FixValue(ctx, command)
-        self.advance_to(t_start + period * 1.0001)
-        ctx.SetTime(self.time)
-        if ex.phase(ctx) != Phase.PRECONTACT_REQUEST:
-            raise RuntimeError(f"executor did not take command {command.command_id} (phase {ex.phase(ctx).name})")
-        self.set_gripper(ex.precontact_pose(ctx))
-        if self.gripper_collides():
-            self.set_gripper(ex.home)
-            ex.acknowledge_precontact(ctx, reached=False)
-            return PrimitiveOutcome(False, "pre-contact pose in collision", self.time - t_start)
-        ex.acknowledge_precontact(ctx, reached=True)
-        status_port = ex.GetOutputPort("status")
-        for _ in range(max_iterations):
-            ctx.SetTime(self.time)
-            phase = ex.phase(ctx)
-            if phase == Phase.IDLE:
-                break
-            if phase == Phase.HOME_REQUEST:
-                self.set_gripper(ex.home)
-                ex.acknowledge_home(ctx)
-                continue
-            if phase == Phase.SETTLE and self.object_is_still(cfg):
-                ex.acknowledge_settled(ctx)
-                continue
-            status = status_port.Eval(ctx)
-            t_next = max(status[4], self.time) + period * 1.0001
-            if phase == Phase.SETTLE:
-                t_next = min(t_next, self.time + 5 * period)
-            self.advance_to(t_next)
-        else:
-            raise RuntimeError("primitive did not finish: executor stuck")
-        return PrimitiveOutcome(True, "executed", self.time - t_start)
+    # -- observation -------------------------------------------------------------------------------
+    def frames(self, full: bool = False) -> list[CameraFrame]:
+        """One frame per camera; `full` casts every pixel, else only those label segmentation keeps."""
+        stride = 1 if full else self.perception.background_pixel_stride
+        return [cam.capture(self.model, self.data, self.visual_groups, self.geom_label, int(self.object_body), stride)
+                for cam in self._cameras]
+
+    def observe_frames(self, frames: list[CameraFrame]) -> tuple[Observation, SegmentedCloud]:
+        return observe(frames, self.perception, self._segmentation, self._sampling_seed, self.time)
+
+    def observe(self, timing: dict | None = None) -> Observation:
+        t0 = time.perf_counter()
+        frames = self.frames()
+        t1 = time.perf_counter()
+        obs, _ = self.observe_frames(frames)
+        if timing is not None:
+            timing["rendering"] += t1 - t0
+            timing["perception"] += time.perf_counter() - t1
+        return obs
+
+    def render_rgb(self) -> np.ndarray | None:
+        """Camera 0 in colour through MuJoCo's offscreen renderer, or None where no GL works."""
+        cam = self.scenario.cameras[0]
+        try:
+            # A fresh context per picture, closed at once: a MuJoCo EGL context left current in
+            # the process breaks Drake's VTK EGL rendering (eglMakeCurrent errors) in the same process.
+            with mujoco.Renderer(self.model, cam.height, cam.width) as renderer:
+                mujoco.mj_forward(self.model, self.data)
+                renderer.update_scene(self.data, camera=cam.name)
+                return renderer.render().copy()
+        except Exception:  # no usable GL backend on this machine: rendering is optional
+            return None

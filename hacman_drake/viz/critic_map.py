@@ -10,24 +10,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hacman_drake.policy.decision import CriticMap  # noqa: E402
 from hacman_drake.viz.cloud_plot import save_figure  # noqa: E402
 
 ACTION_SPAN_M = 0.06  # 3 repeats x 2 cm at |a| = 1
 
 
-def _object_view(critic_map: dict, obs: dict):
-    obj = critic_map["object_mask"] > 0.5
-    P, Q, M = critic_map["points"][obj], critic_map["q"][obj], critic_map["motion"][obj]
-    chosen = obs["points"][critic_map["chosen"]]
-    k = int(np.argmin(np.linalg.norm(critic_map["points"] - chosen, axis=1)))
-    motion = critic_map["motion"][k]
+def _object_view(critic_map: CriticMap):
+    """Object points with their Q and motion, the chosen contact and its push (by the learner's
+    index, no search), and where the object's points go (the goal)."""
+    obj = critic_map.object_mask_k > 0.5
+    P, Q, M = critic_map.points_k3[obj], critic_map.q_k[obj], critic_map.motion_k3[obj]
+    obs = critic_map.observation
     m = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
     goal = obs["points"][m] + obs["flow"][m]
-    return P, Q, M, chosen, motion, goal
+    return P, Q, M, critic_map.chosen_point, critic_map.chosen_motion, goal
 
 
-def plot_critic_map(critic_map: dict, obs: dict, path: str | Path, title: str = "") -> Path:
-    P, Q, _, chosen, motion, goal = _object_view(critic_map, obs)
+def plot_critic_map(critic_map: CriticMap, path: str | Path, title: str = "") -> Path:
+    P, Q, _, chosen, motion, goal = _object_view(critic_map)
     fig = plt.figure(figsize=(11, 5))
     for k, (elev, azim) in enumerate(((30, -60), (88, -90))):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
@@ -48,12 +49,12 @@ def plot_critic_map(critic_map: dict, obs: dict, path: str | Path, title: str = 
     return save_figure(fig, path, title or "critic map")
 
 
-def show_critic_map(meshcat, critic_map: dict, obs: dict, prefix: str = "critic_map") -> None:
+def show_critic_map(meshcat, critic_map: CriticMap, prefix: str = "critic_map") -> None:
     """The same picture in Meshcat: Q-coloured points, the push as a red line, the goal in green."""
     from pydrake.geometry import Rgba
     from pydrake.perception import BaseField, Fields, PointCloud
 
-    P, Q, _, chosen, motion, goal = _object_view(critic_map, obs)
+    P, Q, _, chosen, motion, goal = _object_view(critic_map)
     span = np.ptp(Q) if np.ptp(Q) > 0 else 1.0
     rgb = (plt.get_cmap("viridis")((Q - Q.min()) / span)[:, :3] * 255).astype(np.uint8)
     cloud = PointCloud(len(P), Fields(BaseField.kXYZs | BaseField.kRGBs))

@@ -1,7 +1,7 @@
 import numpy as np
 
 from hacman_drake.control.primitive import Phase, PrimitiveCommand
-from hacman_drake.station.sim_driver import run_primitive
+from hacman_drake.control.driver import run_primitive
 
 
 def test_gripper_tracks_commanded_pose_in_free_space(task_sim):
@@ -22,7 +22,7 @@ def test_push_along_x_moves_cube_along_x(task_sim):
     task_sim.reset()
     x0 = task_sim.object_pose().translation()
     cmd = PrimitiveCommand(101, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
-    out = run_primitive(task_sim.task, task_sim.simulator, cmd)
+    out = run_primitive(task_sim.world, cmd)
     assert out.executed
     dx = task_sim.object_pose().translation() - x0
     # Commanded 3 x 2 cm after contact; the fingertip reaches ~1 cm into the face on approach.
@@ -36,7 +36,7 @@ def test_precontact_in_collision_is_not_executed(task_sim):
     x0 = task_sim.object_pose().translation()
     # Contact on the cube's bottom edge with the normal into the table: pre-contact is below the table.
     cmd = PrimitiveCommand(102, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]))
-    out = run_primitive(task_sim.task, task_sim.simulator, cmd)
+    out = run_primitive(task_sim.world, cmd)
     assert not out.executed and "collision" in out.reason
     assert np.linalg.norm(task_sim.object_pose().translation() - x0) < 1e-3
     q = task_sim.plant.GetPositions(task_sim.plant_context, task_sim.task.station.gripper)
@@ -46,23 +46,22 @@ def test_precontact_in_collision_is_not_executed(task_sim):
 def test_move_mode_travels_through_free_space_without_a_driver():
     """Hardware-style primitive: no teleports, the executor moves up, over and down by itself."""
     from pydrake.math import RigidTransform
-    from pydrake.systems.analysis import Simulator
 
     from hacman_drake.control.primitive import PrimitiveConfig
     from hacman_drake.scenario import Scenario
-    from hacman_drake.station.sim_driver import set_gripper
-    from hacman_drake.station.task import MakeTaskDiagram
+    from hacman_drake.task.diagram import MakeTaskDiagram
+    from hacman_drake.task.drake_world import DrakeTaskWorld
 
     cfg = PrimitiveConfig(precontact_mode="move", transit_duration=1.5)
     task = MakeTaskDiagram(Scenario(), primitive=cfg)
-    sim = Simulator(task.diagram)
-    root = sim.get_mutable_context()
+    world = DrakeTaskWorld(task)
+    sim, root = world.simulator, world.root
     plant = task.station.plant
     pc = plant.GetMyMutableContextFromRoot(root)
     plant.SetFreeBodyPose(pc, task.station.object_body, RigidTransform([0.0, 0.0, 0.03]))
-    set_gripper(task, root, np.asarray(task.station.scenario.gripper_home))
+    world.set_gripper(np.asarray(task.station.scenario.gripper_home))
     cmd = PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))
-    task.diagram.GetInputPort("primitive.command").FixValue(root, cmd)
+    world.command(cmd)
     sim.AdvanceTo(cfg.max_duration + 2 * cfg.transit_duration + 0.2)
     ex_ctx = task.executor.GetMyContextFromRoot(root)
     assert task.executor.phase(ex_ctx) == Phase.IDLE

@@ -1,6 +1,7 @@
 import numpy as np
 
 from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
+from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig, fixed_size_observation, voxel_downsample, SegmentedCloud
 
 VOXEL = 0.005
@@ -49,9 +50,9 @@ def test_fixed_size_observation_pads_and_masks():
     cfg = PerceptionConfig(num_object_points=8, num_background_points=4)
     cloud = SegmentedCloud(np.ones((5, 3)), np.tile([0, 0, 1.0], (5, 1)), np.zeros((10, 3)))
     obs = fixed_size_observation(cloud, cfg, np.random.default_rng(0))
-    assert obs["points"].shape == (12, 3)
-    np.testing.assert_array_equal(obs["object_mask"], [1] * 5 + [0] * 3 + [0] * 4)
-    np.testing.assert_array_equal(obs["valid"], [1] * 5 + [0] * 3 + [1] * 4)
+    assert obs.points_n3.shape == (12, 3)
+    np.testing.assert_array_equal(obs.object_mask_n, [1] * 5 + [0] * 3 + [0] * 4)
+    np.testing.assert_array_equal(obs.valid_n, [1] * 5 + [0] * 3 + [1] * 4)
 
 
 def test_goal_flow_translation_and_rotation_by_hand():
@@ -78,6 +79,7 @@ def test_observation_noise_options_are_seeded_and_bounded():
     out = apply_depth_dropout(depth, patches=3, size=5, rng=np.random.default_rng(0))
     assert 0 < (out == 0).sum() <= 3 * 25 and (depth == 1).all()  # input untouched
     np.testing.assert_array_equal(out, apply_depth_dropout(depth, 3, 5, np.random.default_rng(0)))
-    obs = {"points": np.zeros((6, 3), np.float32), "valid": np.array([1, 1, 1, 1, 0, 0], np.float32)}
-    noisy = add_point_noise({k: v.copy() for k, v in obs.items()}, 0.01, np.random.default_rng(1))
-    assert np.all(noisy["points"][4:] == 0) and 0.001 < np.abs(noisy["points"][:4]).mean() < 0.03
+    obs = Observation.empty(6)
+    obs.valid_n[:4] = 1.0
+    noisy = add_point_noise(obs.copy(), 0.01, np.random.default_rng(1))
+    assert np.all(noisy.points_n3[4:] == 0) and 0.001 < np.abs(noisy.points_n3[:4]).mean() < 0.03

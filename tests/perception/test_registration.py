@@ -1,6 +1,7 @@
 import numpy as np
 
-from hacman_drake.perception.registration import pose_error, register, registration_flow
+from hacman_drake.perception.registration import register, registration_flow
+from hacman_drake.poses import pose_error
 
 
 def _l_shape(rng):

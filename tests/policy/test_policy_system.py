@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hacman_drake.envs.episodes import sample_episode
+from hacman_drake.task.episodes import sample_episode
 from hacman_drake.envs.pose_alignment import PoseAlignmentConfig
 from hacman_drake.objects.dataset import load_object_set
 from hacman_drake.policy.run_loop import PolicyRunner
@@ -47,35 +47,51 @@ def test_scripted_policy_closes_the_loop_inside_the_simulator():
 
 
 def test_checkpoint_policy_system_decides_once_per_primitive(untrained_checkpoint, tmp_path):
-    from hacman_drake.policy.checkpoint_policy import GreedyCheckpointPolicy
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
     from hacman_drake.viz.critic_map import plot_critic_map
 
     cfg, sc, eps = _episodes(1)
-    policy = GreedyCheckpointPolicy(untrained_checkpoint, device="cpu")
+    policy = load_greedy_policy(untrained_checkpoint, device="cpu")
     runner = PolicyRunner(policy, cfg, sc)
     res = runner.run_episode(eps[0], keep_frames=True)
-    task = runner.task_for(eps[0].spec)
-    root = runner._slot(eps[0].spec)[1].get_context()
-    decisions = int(task.diagram.GetOutputPort("policy.decisions").Eval(root)[0])
+    world = runner.world_for(eps[0].spec)
+    decisions = int(world.task.diagram.GetOutputPort("policy.decisions").Eval(world.root)[0])
     assert decisions == res.steps == 2  # budget: max_steps decisions, one per primitive
     cmap = res.critic_maps[0]
-    obj = cmap["object_mask"] > 0.5
-    assert obj.sum() >= min(16, policy.cfg.obs.num_object_points) and np.all(np.isfinite(cmap["q"][obj]))
+    obj = cmap.object_mask_k > 0.5
+    assert obj.sum() >= min(16, policy.cfg.obs.num_object_points) and np.all(np.isfinite(cmap.q_k[obj]))
+    # the critic map carries the learner's index of the chosen point and its env index
+    np.testing.assert_array_equal(cmap.observation["points"][cmap.chosen_env_index], cmap.chosen_point)
     # greedy: the chosen point is the argmax of Q over object points
-    chosen = res.observations[0]["points"][cmap["chosen"]]
-    np.testing.assert_array_equal(chosen, cmap["chosen_point"])
-    best = cmap["points"][obj][np.argmax(cmap["q"][obj])]
-    np.testing.assert_allclose(chosen, best, atol=1e-3)
-    png = plot_critic_map(cmap, res.observations[0], tmp_path / "critic.png")
+    assert cmap.q_k[cmap.chosen] == cmap.q_k[obj].max()
+    png = plot_critic_map(cmap, tmp_path / "critic.png")
     assert png.stat().st_size > 10_000
+
+
+def test_eval_and_run_choose_the_same_action_on_the_same_observation(untrained_checkpoint):
+    """One greedy policy: `eval`'s batched act(greedy) and the Drake system's decide agree."""
+    from hacman_drake.envs import make_env
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+
+    env = make_env("single-6d", seed=3)
+    obs, _ = env.reset()
+    env.close()
+    run_policy = load_greedy_policy(untrained_checkpoint, device="cpu", seed=7)
+    eval_policy = load_greedy_policy(untrained_checkpoint, device="cpu")
+    rng = np.random.default_rng(7)  # the same subsampling stream decide() draws from
+    (eval_action,), _ = eval_policy.act(eval_policy.observe([obs], rng), "greedy", rng)
+    decision = run_policy.decide(obs)
+    assert decision.action["point"] == eval_action["point"]
+    np.testing.assert_array_equal(decision.action["motion"], eval_action["motion"])
+    assert obs["object_mask"][decision.action["point"]] == 1.0
 
 
 def test_missing_checkpoint_is_a_clear_error(tmp_path):
     from hacman_drake.learning.checkpoint import CheckpointError
-    from hacman_drake.policy.checkpoint_policy import GreedyCheckpointPolicy
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
 
     with pytest.raises(CheckpointError):
-        GreedyCheckpointPolicy(tmp_path / "nothing-here")
+        load_greedy_policy(tmp_path / "nothing-here")
 
 
 def test_registration_goal_flow_reports_flow_and_actual_success():

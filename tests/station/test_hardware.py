@@ -11,7 +11,7 @@ from hacman_drake.policy.scripted import ScriptedPolicy
 from hacman_drake.scenario import Scenario
 from hacman_drake.station.builder import MakeStation
 from hacman_drake.station.lcm_messages import decode_command, encode_depth, encode_status
-from hacman_drake.station.task import MakeTaskDiagram
+from hacman_drake.task.diagram import MakeTaskDiagram
 
 
 def _rendered(task_sim, xyz):
@@ -22,7 +22,7 @@ def _rendered(task_sim, xyz):
     depth = {c.name: np.array(st.GetOutputPort(f"{c.name}.depth_image").Eval(ctx).data)[..., 0]
              for c in task_sim.task.station.scenario.cameras}
     obs = task_sim.task.diagram.GetOutputPort("observation").Eval(task_sim.root)
-    return depth, obs["points"][(obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)]
+    return depth, obs.object_points()
 
 
 class Peers:

@@ -4,32 +4,23 @@ import dataclasses as dc
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
 
-from hacman_drake.envs.episodes import place
 from hacman_drake.objects.dataset import load_object_set
 from hacman_drake.scenario import Scenario
-from hacman_drake.station.sim_driver import set_gripper
-from hacman_drake.station.task import MakeTaskDiagram
-from pydrake.math import RigidTransform
+from hacman_drake.task.diagram import MakeTaskDiagram
+from hacman_drake.task.drake_world import DrakeTaskWorld
+from hacman_drake.task.episodes import place
+from hacman_drake.task.world import reset_episode
 
 ALL = load_object_set("all")
 
 
 def _observe(spec):
     task = MakeTaskDiagram(dc.replace(Scenario(), object_sdf=str(spec.sdf_path)))
-    sim = Simulator(task.diagram)
-    root = sim.get_mutable_context()
-    st = task.station
-    pc = st.plant.GetMyMutableContextFromRoot(root)
+    world = DrakeTaskWorld(task)
     X = place(np.asarray(spec.stable_poses[0]), np.zeros(2), 0.0)
-    st.plant.SetFreeBodyPose(pc, st.object_body, RigidTransform(X))
-    set_gripper(task, root, np.asarray(task.station.scenario.gripper_home))
-    task.diagram.GetInputPort("primitive.command").FixValue(root, None)
-    sim.AdvanceTo(0.5)
-    X1 = st.plant.GetFreeBodyPose(pc, st.object_body)
-    obs = task.diagram.GetOutputPort("observation").Eval(root)
-    return X, X1.GetAsMatrix4(), obs
+    reset_episode(world, X, 0, task.station.scenario.gripper_home, 0.5)
+    return X, world.object_pose(), world.observe().as_dict()
 
 
 def _check(spec):

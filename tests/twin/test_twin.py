@@ -240,7 +240,7 @@ def _convex_piece_objects() -> list:
 
 
 def test_convex_piece_objects_rest_at_their_stable_poses_in_the_twin():
-    from hacman_drake.envs.episodes import pose7_to_matrix
+    from hacman_drake.task.episodes import pose7_to_matrix
 
     specs = _convex_piece_objects()[:3]
     if not specs:
@@ -273,40 +273,32 @@ def test_free_space_primitive_follows_the_same_gripper_trajectory(engines):
     What is left is discretisation: Drake holds the torque over its 10 ms step, the twin
     recomputes it every 2 ms MuJoCo step.
     """
-    from hacman_drake.station.sim_driver import set_gripper
-
     cmd = PrimitiveCommand(1, np.array([0.1, 0.1, 0.15]), np.array([-0.6, 0.8, 0.0]), np.array([0.5, -1.0, 0.3]))
     times = (0.05, 0.15, 0.25, 0.4, 0.55)  # approach, pushes, retreat
     paths = {}
     for name, b in engines.items():
         b.reset(_pose((-0.1, -0.1, CUBE_HALF)), 0)
+        w = b.world  # the same TaskWorld protocol in both engines
+        ex = w.executor
+        w.command(cmd)
+        w.advance_to(w.time + 1.0001 * ex.config.update_period)
+        ctx = w.executor_context()
+        w.set_gripper(ex.precontact_pose(ctx))
+        ex.acknowledge_precontact(ctx, True)
+        t0 = w.time
         q = []
-        if name == "drake":
-            task, sim = b.task_diagram, b.simulator
-            root = sim.get_mutable_context()
-            ex, ctx = task.executor, task.executor.GetMyMutableContextFromRoot(root)
-            task.diagram.GetInputPort("primitive.command").FixValue(root, cmd)
-            sim.AdvanceTo(root.get_time() + 1.0001 * ex.config.update_period)
-            set_gripper(task, root, ex.precontact_pose(ctx))
-            ex.acknowledge_precontact(ctx, True)
-            t0, plant = root.get_time(), task.station.plant
-            for t in times:
-                sim.AdvanceTo(t0 + t)
-                q.append(plant.GetPositions(plant.GetMyContextFromRoot(root), task.station.gripper).copy())
-        else:
-            w = b.world
-            ex, ctx = w.executor, w.executor_context
-            ex.get_input_port(0).FixValue(ctx, cmd)
-            w.advance_to(w.time + 1.0001 * ex.config.update_period)
-            ctx.SetTime(w.time)
-            w.set_gripper(ex.precontact_pose(ctx))
-            ex.acknowledge_precontact(ctx, True)
-            t0 = w.time
-            for t in times:
-                w.advance_to(t0 + t)
-                q.append(w.gripper_q())
+        for t in times:
+            w.advance_to(t0 + t)
+            q.append(_gripper_q(b))
         paths[name] = np.array(q)
     d, m = paths["drake"], paths["mujoco"]
     assert np.abs(d[:, :3] - m[:, :3]).max() < 3e-3
     np.testing.assert_allclose(d[:, 3:], m[:, 3:], atol=np.radians(0.1))
     assert np.linalg.norm(d[-1, :3] - d[0, :3]) > 0.05  # it did travel
+
+
+def _gripper_q(backend) -> np.ndarray:
+    if hasattr(backend, "task_diagram"):  # Drake
+        plant = backend.task_diagram.station.plant
+        return plant.GetPositions(plant.GetMyContextFromRoot(backend.world.root), backend.task_diagram.station.gripper).copy()
+    return backend.world.gripper_q()

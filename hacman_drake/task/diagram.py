@@ -1,7 +1,9 @@
-"""The task diagram: station + point-cloud observer + primitive executor, wired once.
+"""The task diagram: station + point-cloud observer + primitive executor (+ goal flow + policy), wired once.
 
-The env, `hacman-drake run` and the demo all drive this same diagram; the policy (or a script)
-only feeds `primitive.command` and reads `observation`.
+It sits beside the station, as the manipulation course's `AddPointClouds` sits beside
+`MakeHardwareStation`: the station knows nothing of perception or policies. The env,
+`hacman-drake run` and the demo all drive this same diagram; the policy (or a script) only
+feeds `primitive.command` and reads `observation`.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 from pydrake.geometry import Meshcat
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 
 from hacman_drake.control.primitive import PrimitiveConfig, PrimitiveExecutor
 from hacman_drake.perception.observer import PointCloudObserver
@@ -20,12 +22,21 @@ from hacman_drake.station.builder import MakeStation, Station
 
 @dc.dataclass
 class TaskDiagram:
+    """The built diagram and handles to its systems and ports (kept from the build, not looked up by name)."""
+
     diagram: Diagram
     station: Station
     executor: PrimitiveExecutor
     observer: PointCloudObserver
+    observation_output: OutputPort
+    status_output: OutputPort
+    camera_image_outputs: tuple[str, ...]  # the station's image ports the observer reads
+    command_input: InputPort | None = None  # open loop only
+    query_object_output: OutputPort | None = None  # simulation only
     policy: object | None = None  # HACManPolicy when the diagram closes the loop
     goal_flow: object | None = None
+    goal_input: InputPort | None = None  # closed loop: `goal_pose` or `goal_cloud`
+    goal_source: str = "ground_truth"
 
 
 def MakeTaskDiagram(
@@ -65,15 +76,18 @@ def MakeTaskDiagram(
         "observer",
         PointCloudObserver(scenario.cameras, scenario.bin_bounds, perception, object_labels=labels, use_labels=not hardware),
     )
+    images = []
     for cam in scenario.cameras:
         for port in ("depth_image", "X_WC") if hardware else ("depth_image", "label_image", "X_WC"):
             name = f"{cam.name}.{port}"
             builder.Connect(station.diagram.GetOutputPort(name), observer.GetInputPort(name))
+            if port != "X_WC":
+                images.append(name)
     executor = builder.AddNamedSystem("executor", PrimitiveExecutor(primitive, scenario.gripper_home))
-    builder.Connect(executor.GetOutputPort("desired_state"), station.diagram.GetInputPort("gripper.desired_state"))
+    builder.Connect(executor.get_desired_state_output_port(), station.diagram.GetInputPort("gripper.desired_state"))
     policy_system = goal_flow = None
     if policy is None:
-        builder.ExportInput(executor.GetInputPort("command"), "primitive.command")
+        command_index = builder.ExportInput(executor.get_command_input_port(), "primitive.command")
     else:
         from hacman_drake.perception.goal_flow_system import GoalFlow
         from hacman_drake.policy.system import HACManPolicy
@@ -81,24 +95,33 @@ def MakeTaskDiagram(
         if goal_source == "ground_truth":
             goal_flow = builder.AddNamedSystem("goal_flow", GoalFlow("ground_truth", int(station.object_body.index())))
             builder.Connect(station.diagram.GetOutputPort("cheat.body_poses"), goal_flow.GetInputPort("body_poses"))
-            builder.ExportInput(goal_flow.GetInputPort("goal_pose"), "goal_pose")
+            goal_index = builder.ExportInput(goal_flow.GetInputPort("goal_pose"), "goal_pose")
         else:
             goal_flow = builder.AddNamedSystem("goal_flow", GoalFlow("registration"))
-            builder.ExportInput(goal_flow.GetInputPort("goal_cloud"), "goal_cloud")
-        builder.Connect(observer.GetOutputPort("observation"), goal_flow.GetInputPort("observation"))
+            goal_index = builder.ExportInput(goal_flow.GetInputPort("goal_cloud"), "goal_cloud")
+        builder.Connect(observer.get_observation_output_port(), goal_flow.GetInputPort("observation"))
         policy_system = builder.AddNamedSystem("policy", HACManPolicy(policy, period=policy_period, budget=0))
         builder.Connect(goal_flow.GetOutputPort("observation"), policy_system.GetInputPort("observation"))
-        builder.Connect(executor.GetOutputPort("status"), policy_system.GetInputPort("executor.status"))
-        builder.Connect(policy_system.GetOutputPort("command"), executor.GetInputPort("command"))
+        builder.Connect(executor.get_status_output_port(), policy_system.GetInputPort("executor.status"))
+        builder.Connect(policy_system.GetOutputPort("command"), executor.get_command_input_port())
         builder.ExportOutput(policy_system.GetOutputPort("critic_map"), "critic_map")
         builder.ExportOutput(policy_system.GetOutputPort("decisions"), "policy.decisions")
         builder.ExportOutput(goal_flow.GetOutputPort("goal_distance"), "goal_distance")
         builder.ExportOutput(goal_flow.GetOutputPort("observation"), "observation_with_flow")
-    builder.ExportOutput(observer.GetOutputPort("observation"), "observation")
-    builder.ExportOutput(executor.GetOutputPort("status"), "executor.status")
+    observation_index = builder.ExportOutput(observer.get_observation_output_port(), "observation")
+    status_index = builder.ExportOutput(executor.get_status_output_port(), "executor.status")
     passthrough = ("gripper.state",) if hardware else ("gripper.state", "cheat.body_poses", "cheat.query_object", "cheat.contact_results")
-    for name in passthrough:
-        builder.ExportOutput(station.diagram.GetOutputPort(name), name)
+    exported = {name: builder.ExportOutput(station.diagram.GetOutputPort(name), name) for name in passthrough}
     diagram = builder.Build()
     diagram.set_name("hacman_hardware_task" if hardware else "hacman_task")
-    return TaskDiagram(diagram, station, executor, observer, policy_system, goal_flow)
+    return TaskDiagram(
+        diagram, station, executor, observer,
+        observation_output=diagram.get_output_port(int(observation_index)),
+        status_output=diagram.get_output_port(int(status_index)),
+        camera_image_outputs=tuple(images),
+        command_input=diagram.get_input_port(int(command_index)) if policy is None else None,
+        query_object_output=None if hardware else diagram.get_output_port(int(exported["cheat.query_object"])),
+        policy=policy_system, goal_flow=goal_flow,
+        goal_input=None if policy is None else diagram.get_input_port(int(goal_index)),
+        goal_source=goal_source,
+    )
