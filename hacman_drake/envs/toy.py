@@ -33,7 +33,7 @@ def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
-# the 24 axis-aligned rotations, used for 6-D stable poses of a box (choose one face down)
+# one rotation per face of a box turned down (6 faces); a random yaw on top gives its 6-D stable poses
 _FACE_DOWN = [np.eye(3), _axis_angle(np.array([1.0, 0, 0]), np.pi / 2), _axis_angle(np.array([1.0, 0, 0]), -np.pi / 2),
               _axis_angle(np.array([0, 1.0, 0]), np.pi / 2), _axis_angle(np.array([0, 1.0, 0]), -np.pi / 2),
               _axis_angle(np.array([1.0, 0, 0]), np.pi)]
