@@ -49,6 +49,7 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
 
 
 def _rate(records: list[dict], key: str = "success") -> dict:
+    n = len(records)
     k = sum(bool(r.get(key, r["success"])) for r in records)
     return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": list(wilson_interval(k, n))}
 
