@@ -14,6 +14,7 @@ COMMANDS = {
     "objects": "hacman_drake.objects.commands",
     "crosscheck": "hacman_drake.twin.commands",
     "run": "hacman_drake.policy.commands",
+    "experiment": "hacman_drake.experiments.commands",
 }
 
 

@@ -1,0 +1,61 @@
+"""Running a grid on Ray Tune: each (method, variant, seed) is one trial; the same grid runs on this
+machine's local Ray or, with `address`, on a Ray cluster.
+
+Nothing here schedules or retries by itself: Tune places trials on the CPUs it has
+(`cpus_per_trial` each), retries a crashed trial (`max_failures`), and `Tuner.restore` picks an
+interrupted experiment up where it stopped. Each trial also resumes its own training from its
+last checkpoint (experiments/trial.py), so no finished work is redone.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import os
+from pathlib import Path
+
+from hacman_drake.experiments.grid import Grid, TrialSpec
+
+
+def _trainable(config: dict) -> None:
+    """A Tune function trainable: `config["trial"]` is the grid_search choice of this trial."""
+    from ray import tune
+
+    from hacman_drake.experiments.trial import run_trial
+
+    grid = Grid(**config["grid"])
+    spec = TrialSpec(**config["trial"])
+    result = run_trial(grid, spec, Path(config["root"]), device=config["device"])
+    tune.report({**{f"success_{k}": v for k, v in result["success"].items()}, "trial": spec.key})
+
+
+def run_grid(grid: Grid, out: str | Path, address: str | None = None, num_cpus: int | None = None,
+             device: str = "cpu", max_failures: int = 2) -> Path:
+    """Run every trial of `grid` under `out` (resuming what is there); return `out`."""
+    import ray
+    from ray import tune
+
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    grid.check_methods_build()
+    if address:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
+    try:
+        trainable = tune.with_resources(_trainable, {"cpu": grid.cpus_per_trial})
+        path = str(out / "ray" / "tune")
+        if tune.Tuner.can_restore(path):
+            tuner = tune.Tuner.restore(path, trainable, resume_errored=True)
+        else:
+            space = {"grid": dc.asdict(grid), "root": str(out), "device": device,
+                     "trial": tune.grid_search([dc.asdict(t) for t in grid.trials()])}
+            tuner = tune.Tuner(trainable, param_space=space, run_config=tune.RunConfig(
+                storage_path=str(out / "ray"), name="tune", verbose=0,
+                failure_config=tune.FailureConfig(max_failures=max_failures)))
+        results = tuner.fit()
+        errors = [str(r.error) for r in results if r.error is not None]
+        if errors:
+            raise RuntimeError(f"{len(errors)} trial(s) failed; first: {errors[0]}")
+    finally:
+        ray.shutdown()
+    return out

@@ -1,0 +1,162 @@
+"""The paper's tables from a grid's trial results: TABLE.md, TABLE.csv and curves.png.
+
+Table 5 (baselines) and Table 6 (ablations): methods as columns, variants as rows, success of the
+final weights at the step budget, mean ± std over seeds. Table 2: per method and variant, the
+train / unseen-instance / unseen-category success. A cell that has no finished trial is "–".
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from hacman_drake.experiments.grid import Grid
+from hacman_drake.experiments.methods import METHODS, SPLIT_LABELS, VARIANT_LABELS
+from hacman_drake.experiments.trial import trial_dir
+
+
+def collect(grid: Grid, root: Path) -> list[dict]:
+    out = []
+    for spec in grid.trials():
+        path = trial_dir(root, spec) / "result.json"
+        if path.exists():
+            out.append(json.loads(path.read_text()))
+    return out
+
+
+def _cell(values: list[float]) -> str:
+    if not values:
+        return "–"
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return f"{np.mean(values):.3f} ± {std:.3f} (n={len(values)})"
+
+
+def _values(results: list[dict], method: str, variant: str, split: str) -> list[float]:
+    return [r["success"][split] for r in results
+            if r["method"] == method and r["variant"] == variant and split in r["success"]]
+
+
+def _ordered_variants(grid: Grid) -> list[str]:
+    known = [v for v in VARIANT_LABELS if v in grid.variants]
+    return known + [v for v in grid.variants if v not in VARIANT_LABELS]
+
+
+def method_table(grid: Grid, results: list[dict], table: str | None) -> list[str]:
+    """Methods of `table` ("5", "6"; None = all of the grid's) as columns; [] if it compares nothing."""
+    methods = [m for m in grid.methods if table is None or table in METHODS[m].table]
+    if table is not None and all(m == "hacman" for m in methods):
+        return []
+    head = "| Variant | " + " | ".join(METHODS[m].label for m in methods) + " |"
+    lines = [head, "|---" * (len(methods) + 1) + "|"]
+    for v in _ordered_variants(grid):
+        cells = [_cell(_values(results, m, v, "train")) for m in methods]
+        lines.append(f"| {VARIANT_LABELS.get(v, v)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def split_table(grid: Grid, results: list[dict]) -> list[str]:
+    splits = [s for s in SPLIT_LABELS if s in grid.eval_splits]
+    if splits == ["train"]:
+        return []
+    lines = ["| Method | Variant | " + " | ".join(SPLIT_LABELS[s] for s in splits) + " |",
+             "|---|---" + "|---" * len(splits) + "|"]
+    for m in grid.methods:
+        for v in _ordered_variants(grid):
+            cells = [_cell(_values(results, m, v, s)) for s in splits]
+            lines.append(f"| {METHODS[m].label} | {VARIANT_LABELS.get(v, v)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def write_tables(grid: Grid, root: Path, command: str = "") -> dict[str, Path]:
+    root = Path(root)
+    results = collect(grid, root)
+    md = [f"# {grid.name}", "",
+          f"{len(results)}/{len(grid.trials())} trials finished; success of the final weights after {grid.steps} env "
+          f"steps, greedy, {grid.eval_episodes} episodes per split (eval seed {grid.eval_seed}); mean ± std over seeds.",
+          f"Learner config `{grid.config}`" + (f" with {', '.join(grid.set)}" if grid.set else "") + ".", ""]
+    if command:
+        md += ["Command:", "", f"    {command}", ""]
+    for title, lines in (("Table 5: baselines", method_table(grid, results, "5")),
+                         ("Table 6: ablations", method_table(grid, results, "6")),
+                         ("Table 2: generalisation", split_table(grid, results))):
+        if lines:
+            md += [f"## {title}", "", *lines, ""]
+    if not any(line.startswith("## ") for line in md):  # HACMan alone: one plain table
+        md += ["## Success", "", *method_table(grid, results, None), ""]
+    md_path = root / "TABLE.md"
+    md_path.write_text("\n".join(md))
+    csv_path = root / "TABLE.csv"
+    with open(csv_path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "variant", "split", "seeds", "mean", "std", "values"])
+        for m in grid.methods:
+            for v in grid.variants:
+                for s in grid.eval_splits:
+                    vals = _values(results, m, v, s)
+                    if vals:
+                        w.writerow([m, v, s, len(vals), f"{np.mean(vals):.4f}",
+                                    f"{np.std(vals, ddof=1) if len(vals) > 1 else 0.0:.4f}",
+                                    " ".join(f"{x:.4f}" for x in vals)])
+    paths = {"md": md_path, "csv": csv_path}
+    png = plot_curves(grid, results, root / "curves.png")
+    if png is not None:
+        paths["png"] = png
+    return paths
+
+
+def _curve(progress_csv: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(env steps, eval success) rows of a run's progress.csv; train success where no eval ran."""
+    path = Path(progress_csv)
+    if not path.exists():
+        return None
+    rows = list(csv.DictReader(path.open()))
+    pts = [(float(r["step"]), float(r["eval_success"])) for r in rows if r.get("eval_success") not in ("", None)]
+    if not pts:
+        pts = [(float(r["step"]), float(r["train_success"])) for r in rows if r.get("train_success") not in ("", None)]
+    if not pts:
+        return None
+    a = np.array(sorted(pts))
+    return a[:, 0], a[:, 1]
+
+
+def plot_curves(grid: Grid, results: list[dict], path: Path) -> Path | None:
+    """Success against env steps per variant: one line per method (mean over seeds), band = min..max."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    variants = _ordered_variants(grid)
+    fig, axes = plt.subplots(1, len(variants), figsize=(5 * len(variants), 3.8), squeeze=False)
+    drew = False
+    for ax, v in zip(axes[0], variants):
+        for m in grid.methods:
+            curves = [c for r in results if r["method"] == m and r["variant"] == v
+                      for c in [_curve(r["progress_csv"])] if c is not None]
+            if not curves:
+                continue
+            xs = np.linspace(0, grid.steps, 50)
+            ys = np.array([np.interp(xs, x, y, left=np.nan) for x, y in curves])  # nan before a run's first log
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-nan columns before the first log
+                mean, lo, hi = np.nanmean(ys, axis=0), np.nanmin(ys, axis=0), np.nanmax(ys, axis=0)
+            ax.plot(xs, mean, label=f"{METHODS[m].label} ({len(curves)} seeds)")
+            ax.fill_between(xs, lo, hi, alpha=0.2)
+            drew = True
+        ax.set_title(VARIANT_LABELS.get(v, v), fontsize=9)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("success")
+        ax.set_ylim(-0.02, 1.02)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    if not drew:
+        plt.close(fig)
+        return None
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

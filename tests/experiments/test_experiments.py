@@ -1,0 +1,87 @@
+"""Experiment grids: loading, the paper's table layout, and a tiny grid end to end through Ray."""
+
+import json
+
+import pytest
+import yaml
+
+from hacman_drake.experiments.grid import Grid, load_grid
+from hacman_drake.experiments.tables import write_tables
+from hacman_drake.experiments.trial import trial_dir
+
+TINY = dict(name="tiny", methods=["hacman", "greedy"], variants=["toy-planar"], seeds=[0, 1], steps=300,
+            config="cpu-small", set=["algo.initial_steps=100", "train.eval_every=100", "train.eval_episodes=5",
+                                     "train.checkpoint_every=100", "train.log_every=50"],
+            workers=1, cpus_per_trial=1, eval_episodes=10, in_process=True)
+
+
+def test_grid_rejects_unknown_keys_methods_and_sizes(tmp_path):
+    p = tmp_path / "g.yaml"
+    p.write_text(yaml.safe_dump({**TINY, "colour": "red"}))
+    with pytest.raises(ValueError, match="unknown keys"):
+        load_grid(p)
+    p.write_text(yaml.safe_dump({**TINY, "methods": ["hacman", "telepathy"]}))
+    with pytest.raises(ValueError, match="unknown methods"):
+        load_grid(p)
+    p.write_text(yaml.safe_dump({**TINY, "steps": 0}))
+    with pytest.raises(ValueError, match="positive"):
+        load_grid(p)
+    assert len(Grid(**TINY).trials()) == 4
+
+
+def test_tables_have_the_papers_layout(tmp_path):
+    grid = Grid(**{**TINY, "methods": ["hacman", "greedy", "no-actor-map"], "variants": ["single-planar", "single-6d"]})
+    for spec in grid.trials():
+        d = trial_dir(tmp_path, spec)
+        d.mkdir(parents=True)
+        succ = {"hacman": 0.9, "greedy": 0.5, "no-actor-map": 0.7}[spec.method] + 0.02 * spec.seed
+        (d / "result.json").write_text(json.dumps({"method": spec.method, "variant": spec.variant, "seed": spec.seed,
+                                                   "success": {"train": succ}, "progress_csv": str(d / "none.csv")}))
+    paths = write_tables(grid, tmp_path)
+    md = paths["md"].read_text()
+    table6 = md.split("## Table 6: ablations")[1]
+    header = table6.strip().splitlines()[0]
+    assert header == "| Variant | Ours | Greedy | No Action Map |"
+    rows = [line for line in table6.splitlines() if line.startswith("| Single Object")]
+    assert [r.split(" |")[0] for r in rows] == ["| Single Object / Planar Goal", "| Single Object / 6D Goal"]
+    assert "0.910 ± 0.014 (n=2)" in rows[0] and "0.510 ± 0.014 (n=2)" in rows[0]
+    assert "Table 5" not in md  # no baseline in this grid
+    lines = paths["csv"].read_text().splitlines()
+    assert lines[0] == "method,variant,split,seeds,mean,std,values" and len(lines) == 1 + 6
+
+
+def test_unbuilt_method_fails_before_any_trial():
+    grid = Grid(**{**TINY, "methods": ["hacman", "goal-pc"]})
+    with pytest.raises(ValueError, match="goal-pc"):
+        grid.check_methods_build()
+
+
+@pytest.mark.slow
+def test_tiny_grid_runs_through_ray_and_resumes(tmp_path):
+    from hacman_drake.experiments.runner import run_grid
+
+    grid = Grid(**TINY)
+    run_grid(grid, tmp_path, num_cpus=2)
+    paths = write_tables(grid, tmp_path)
+    md = paths["md"].read_text()
+    assert "4/4 trials finished" in md
+    header = md.split("## Table 6: ablations")[1].strip().splitlines()[0]
+    assert header == "| Variant | Ours | Greedy |"
+    assert md.count("(n=2)") == 2 and paths["png"].stat().st_size > 5000
+    for spec in grid.trials():
+        result = json.loads((trial_dir(tmp_path, spec) / "result.json").read_text())
+        assert 0.0 <= result["success"]["train"] <= 1.0
+    # a rerun resumes: finished trials are not trained again
+    before = {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
+    run_grid(grid, tmp_path, num_cpus=2)
+    assert before == {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
+
+
+def test_shipped_grid_files_load():
+    from pathlib import Path
+
+    grids = sorted((Path(__file__).parents[2] / "scripts" / "grids").glob("*.yaml"))
+    assert len(grids) >= 4
+    for path in grids:
+        grid = load_grid(path)
+        assert grid.trials()
