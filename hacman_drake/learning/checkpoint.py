@@ -25,7 +25,10 @@ import yaml
 
 
 class CheckpointError(RuntimeError):
-    """A checkpoint is missing, incomplete, corrupt or of an unsupported format."""
+    """A checkpoint is missing, incomplete, corrupt or of an unsupported format, or cannot be written."""
+
+
+TMP_PREFIX = ".tmp-"  # checkpoint folders are written as .tmp-<kind>-<step>-<pid>, then renamed
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -41,27 +44,71 @@ def save_checkpoint(ckpt_root: str | Path, kind: str, step: int, cfg: Config, we
     kind is "ckpt" (full, for resume) or "best" (weights only, for evaluation/shipping).
     """
     root = Path(ckpt_root)
-    root.mkdir(parents=True, exist_ok=True)
     final = root / f"{kind}-{step:09d}"
-    tmp = root / f".tmp-{kind}-{step:09d}-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    torch.save(weights, tmp / "weights.pt")
-    save_config(cfg, tmp / "config.yaml")
-    (tmp / "meta.json").write_text(json.dumps({"format_version": FORMAT_VERSION, "step": step, **meta}, indent=2))
-    if trainer_state is not None:
-        torch.save(trainer_state, tmp / "trainer_state.pt")
-    if buffer is not None:
-        buffer.save(str(tmp / "buffer.npz"))
-    if final.exists():
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+    tmp = root / f"{TMP_PREFIX}{kind}-{step:09d}-{os.getpid()}"
     pointer = root / ("latest.json" if kind == "ckpt" else "best.json")
-    _write_json(pointer, {"format_version": FORMAT_VERSION, "path": final.name, "step": step})
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        torch.save(weights, tmp / "weights.pt")
+        save_config(cfg, tmp / "config.yaml")
+        (tmp / "meta.json").write_text(json.dumps({"format_version": FORMAT_VERSION, "step": step, **meta}, indent=2))
+        if trainer_state is not None:
+            torch.save(trainer_state, tmp / "trainer_state.pt")
+        if buffer is not None:
+            buffer.save(str(tmp / "buffer.npz"))
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        _write_json(pointer, {"format_version": FORMAT_VERSION, "path": final.name, "step": step})
+    except (OSError, RuntimeError) as err:  # full disk, quota, I/O error (torch wraps some as RuntimeError)
+        shutil.rmtree(tmp, ignore_errors=True)
+        for stray in root.glob(f".{pointer.name}.tmp*"):
+            stray.unlink(missing_ok=True)
+        last = _pointer_target(pointer)
+        keeps = f"{last} stays the latest" if last else "no earlier checkpoint exists"
+        raise CheckpointError(f"could not write checkpoint {final.name} in {root}: {err}; {keeps}") from err
     old = sorted(p for p in root.glob(f"{kind}-*") if p.is_dir() and p != final)
     for p in old[: max(0, len(old) - (keep - 1))]:
         shutil.rmtree(p, ignore_errors=True)
     return final
+
+
+def _pointer_target(pointer: Path) -> str | None:
+    try:
+        return json.loads(pointer.read_text())["path"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(ckpt_root: str | Path) -> list[Path]:
+    """Delete half-written checkpoint folders and pointer files left by a process that died while
+    writing (kill -9, power loss); those of a live writer are kept. Returns what was removed."""
+    root = Path(ckpt_root)
+    if not root.is_dir():
+        return []
+    removed = []
+    for p in list(root.glob(f"{TMP_PREFIX}*")) + list(root.glob(".*.json.tmp*")):
+        tail = p.name.rsplit("-", 1)[-1] if p.name.startswith(TMP_PREFIX) else p.name.rsplit("tmp", 1)[-1]
+        if tail.isdigit() and _pid_alive(int(tail)) and int(tail) != os.getpid():
+            continue
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+        removed.append(p)
+    return removed
 
 
 def resolve(path: str | Path, prefer: str = "best") -> Path:
@@ -100,7 +147,7 @@ def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Confi
         raise CheckpointError(f"checkpoint {folder} has format_version {meta.get('format_version')!r}; "
                               f"this build reads {FORMAT_VERSION}")
     try:
-        cfg = config_from_dict(cfg_dict)
+        cfg = config_from_dict(cfg_dict, complete=True)
     except (ValueError, TypeError) as err:
         raise CheckpointError(f"checkpoint {folder} config.yaml is invalid: {err}") from err
     try:

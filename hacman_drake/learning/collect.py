@@ -8,6 +8,8 @@ A distributed backend implements the same `Collector` protocol.
 from __future__ import annotations
 
 import multiprocessing as mp
+import signal
+import sys
 import traceback
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -96,6 +98,9 @@ class InProcessCollector:
 
 
 def _worker(conn, variant: str, seed: int, overrides: dict) -> None:
+    # Ctrl-C in a terminal reaches the whole process group: the learner handles it (it stops at the
+    # end of a step and checkpoints) and then closes the workers, which must not die of it first.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     runner = EnvRunner(variant, seed, overrides)
     conn.send(("ready", None))
     while True:
@@ -113,8 +118,9 @@ def _worker(conn, variant: str, seed: int, overrides: dict) -> None:
 class ProcessCollector:
     """One worker process per env (spawn/forkserver: Drake systems do not pickle or fork safely).
 
-    Each worker builds its own env with make_env; envs step in parallel. A worker that dies is
-    restarted and its step reported as an error.
+    Each worker builds its own env with make_env; envs step in parallel. A worker that dies (killed,
+    out of memory, a crash in native code) is restarted with the same seed, its step is reported as an
+    error result (the learner logs it and goes on) and a line goes to stderr.
     """
 
     def __init__(self, variant: str, num_envs: int, seed: int = 0, overrides: dict | None = None,
@@ -124,12 +130,15 @@ class ProcessCollector:
         self.ctx = mp.get_context(start_method)
         self.procs: list = [None] * num_envs
         self.conns: list = [None] * num_envs
+        self.restarts = 0
         for i in range(num_envs):
             self._start(i)
         for i in range(num_envs):
             self._expect(i)
 
     def _start(self, i: int) -> None:
+        if self.conns[i] is not None:
+            self.conns[i].close()
         parent, child = self.ctx.Pipe()
         p = self.ctx.Process(target=_worker, args=(child, self.variant, self.seed + i, self.overrides), daemon=True)
         p.start()
@@ -140,10 +149,46 @@ class ProcessCollector:
         tag, val = self.conns[i].recv()
         return val
 
+    def _restart(self, i: int) -> str:
+        """Replace a dead worker; returns the note the step result and the log carry."""
+        code = self.procs[i].exitcode if self.procs[i] is not None else None
+        if self.procs[i] is not None and self.procs[i].is_alive():
+            self.procs[i].terminate()
+        self.procs[i].join(timeout=5)
+        self.restarts += 1
+        note = f"worker {i} died (exit code {code}); restarted"
+        print(f"collector: {note}", file=sys.stderr, flush=True)
+        self._start(i)
+        self._expect(i)
+        return note
+
+    def _send(self, i: int, msg: tuple) -> bool:
+        try:
+            self.conns[i].send(msg)
+            return True
+        except (BrokenPipeError, EOFError, OSError):
+            return False
+
+    def _reset_one(self, i: int) -> dict:
+        for attempt in range(2):
+            try:
+                if self._send(i, ("reset", None)):
+                    return self._expect(i)
+            except (EOFError, OSError):
+                pass
+            if attempt == 0:
+                self._restart(i)
+        raise RuntimeError(f"worker {i} died again right after a restart")
+
     def reset(self) -> list[dict]:
-        for c in self.conns:
-            c.send(("reset", None))
-        return [self._expect(i) for i in range(self.num_envs)]
+        sent = [self._send(i, ("reset", None)) for i in range(self.num_envs)]
+        out = []
+        for i in range(self.num_envs):
+            try:
+                out.append(self._expect(i) if sent[i] else self._reset_one(i))
+            except (EOFError, OSError):
+                out.append(self._reset_one(i))
+        return out
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:
         self.step_async(actions)
@@ -151,9 +196,7 @@ class ProcessCollector:
 
     def step_async(self, actions: list[dict | None]) -> None:
         """Send actions and return at once; collect the results with step_wait()."""
-        for c, a in zip(self.conns, actions):
-            if a is not None:
-                c.send(("step", a))
+        self._sent = [a is not None and self._send(i, ("step", a)) for i, a in enumerate(actions)]
         self._pending = actions
 
     def step_wait(self) -> list[StepResult | None]:
@@ -164,13 +207,12 @@ class ProcessCollector:
                 out.append(None)
                 continue
             try:
+                if not self._sent[i]:
+                    raise EOFError
                 out.append(self._expect(i))
-            except (EOFError, OSError, BrokenPipeError):
-                err = f"worker {i} died (exit code {self.procs[i].exitcode}); restarted"
-                self._start(i)
-                self._expect(i)
-                self.conns[i].send(("reset", None))
-                out.append(StepResult(None, 0.0, False, False, {}, self._expect(i), err))
+            except (EOFError, OSError):
+                note = self._restart(i)
+                out.append(StepResult(None, 0.0, False, False, {}, self._reset_one(i), note))
         return out
 
     def close(self) -> None:

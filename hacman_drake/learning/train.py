@@ -7,8 +7,13 @@ restored: envs start fresh episodes on resume (Drake env state is not serialisab
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
+import os
+import signal
+import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -50,6 +55,93 @@ class RunOptions:
     tensorboard: bool = True
 
 
+class _StopRequest:
+    """Turns the first SIGINT into a request to stop at the end of the current step (a second one
+    interrupts at once), so Ctrl-C leaves a checkpoint of a consistent learner and buffer."""
+
+    def __init__(self) -> None:
+        self.requested = False
+
+    @contextlib.contextmanager
+    def on_sigint(self):
+        if threading.current_thread() is not threading.main_thread():
+            yield self
+            return
+
+        def handler(signum, frame):
+            if self.requested:
+                raise KeyboardInterrupt
+            self.requested = True
+            print("\ninterrupt: finishing this step and writing a checkpoint (Ctrl-C again to abort)",
+                  file=sys.stderr, flush=True)
+
+        old = signal.signal(signal.SIGINT, handler)
+        try:
+            yield self
+        finally:
+            signal.signal(signal.SIGINT, old)
+
+
+@dataclass
+class _Rollout:
+    """What collection carries from one step to the next: each env's current learner observation,
+    its buffer handle and the return of its episode so far."""
+
+    lobs: list[dict]
+    handles: list[int]
+    returns: list[float]
+
+    def restart(self, i: int, lobs: dict, buffer: ReplayBuffer) -> None:
+        self.lobs[i], self.handles[i], self.returns[i] = lobs, buffer.add_obs(lobs), 0.0
+
+
+class RunLog:
+    """progress.csv and TensorBoard, cut back to `start_step` (the checkpoint a run resumes from; 0
+    for a new run), so rows a killed run wrote after its last checkpoint do not appear twice."""
+
+    def __init__(self, out: Path, start_step: int = 0, tensorboard: bool = True):
+        self.path = out / "progress.csv"
+        if self.path.exists():
+            _truncate_csv(self.path, start_step)
+        new = not self.path.exists()
+        self._f = open(self.path, "a", newline="")
+        self._w = csv.DictWriter(self._f, fieldnames=CSV_FIELDS)
+        if new:
+            self._w.writeheader()
+        self.tb = None
+        if tensorboard:
+            from torch.utils.tensorboard import SummaryWriter  # lazy: only training needs it
+
+            self.tb = SummaryWriter(str(out / "tb"), purge_step=start_step + 1 if start_step else None)
+
+    def write(self, row: dict, step: int) -> None:
+        self._w.writerow(row)
+        self._f.flush()
+        if self.tb is not None:
+            for k, v in row.items():
+                if k != "step" and v != "" and v is not None:
+                    self.tb.add_scalar(k, float(v), step)
+
+    def close(self) -> None:
+        self._f.close()
+        if self.tb is not None:
+            self.tb.close()
+
+
+def _truncate_csv(path: Path, max_step: int) -> None:
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    keep = [r for r in rows if r.get("step", "").isdigit() and int(r["step"]) <= max_step]
+    if len(keep) == len(rows):
+        return
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+        w.writeheader()
+        w.writerows({k: r.get(k, "") for k in CSV_FIELDS} for r in keep)
+    os.replace(tmp, path)
+
+
 def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
     t = lambda a: torch.as_tensor(a, device=device)  # noqa: E731
     return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device),
@@ -67,8 +159,10 @@ class Trainer:
         self.device = torch.device(opts.device)
         if cfg.train.torch_threads > 0:
             torch.set_num_threads(cfg.train.torch_threads)
-        self.total_steps = opts.total_steps or cfg.train.total_steps
-        self.num_envs = opts.num_workers or cfg.train.num_workers
+        self.total_steps = cfg.train.total_steps if opts.total_steps is None else opts.total_steps
+        self.num_envs = cfg.train.num_workers if opts.num_workers is None else opts.num_workers
+        if self.total_steps < 1 or self.num_envs < 1:
+            raise ValueError(f"need total_steps >= 1 and num_workers >= 1, got {self.total_steps} and {self.num_envs}")
         self.collector_factory = collector_factory or make_collector
         torch.manual_seed(opts.seed)
         self.agent = HybridTD3(cfg, self.device, seed=opts.seed)
@@ -82,6 +176,7 @@ class Trainer:
         self.recent: list[dict] = []
         self.last_eval = self.last_ckpt = 0
         self.elapsed_before = 0.0
+        ckpt.remove_stale_temporaries(self.ckpt_root)  # left by a run killed while writing
         if resume:
             self._resume()
         else:
@@ -118,12 +213,16 @@ class Trainer:
                 "episodes": self.episodes, **(extra or {})}
 
     def save(self) -> Path:
+        """A resumable checkpoint; raises CheckpointError (the previous one stays latest) on I/O failure."""
         buf = self.buffer if self.cfg.train.save_buffer else None
         meta = self._meta({"buffer_saved": buf is not None})
-        path = ckpt.save_checkpoint(self.ckpt_root, "ckpt", self.env_steps, self.cfg, self.weights(), meta,
-                                    trainer_state=self._state(), buffer=buf)
-        self.last_ckpt = self.env_steps
-        return path
+        previous, self.last_ckpt = self.last_ckpt, self.env_steps  # recorded in the state, so a resume
+        try:                                                         # does not checkpoint at once
+            return ckpt.save_checkpoint(self.ckpt_root, "ckpt", self.env_steps, self.cfg, self.weights(), meta,
+                                        trainer_state=self._state(), buffer=buf)
+        except ckpt.CheckpointError:
+            self.last_ckpt = previous
+            raise
 
     def _resume(self) -> None:
         folder, cfg, _, meta = ckpt.load_checkpoint(self.out, prefer="latest")
@@ -147,16 +246,15 @@ class Trainer:
 
     # ------------------------------------------------------------------ loop
     def run(self) -> dict:
-        cfg, a = self.cfg, self.cfg.algo
-        from torch.utils.tensorboard import SummaryWriter  # lazy: only training needs it
-
-        tb = SummaryWriter(str(self.out / "tb")) if self.opts.tensorboard else None
-        csv_path = self.out / "progress.csv"
-        new_csv = not csv_path.exists()
-        csv_f = open(csv_path, "a", newline="")
-        writer = csv.DictWriter(csv_f, fieldnames=CSV_FIELDS)
-        if new_csv:
-            writer.writeheader()
+        """Collect, update, log, evaluate and checkpoint until the step budget, the wall-time limit or
+        a Ctrl-C (which ends the current step, writes a checkpoint and returns with `interrupted`)."""
+        self.t0 = time.time()
+        deadline = self.t0 + 60 * self.opts.max_minutes if self.opts.max_minutes else math.inf
+        self.log = RunLog(self.out, self.env_steps, tensorboard=self.opts.tensorboard)
+        # accumulated between progress rows: losses, the wall-time split, updates done
+        self.acc: dict[str, list[float]] = {}
+        self.timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0}
+        self.last_log_t, self.last_log_step, self.updates_since_log = time.time(), self.env_steps, 0
         collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
                                            self.opts.env_overrides, processes=self.opts.processes)
         bar = None
@@ -164,97 +262,122 @@ class Trainer:
             from tqdm import tqdm
 
             bar = tqdm(total=self.total_steps, initial=self.env_steps, unit="step", dynamic_ncols=True)
-        self.t0 = time.time()
-        deadline = self.t0 + 60 * self.opts.max_minutes if self.opts.max_minutes else math.inf
-        acc: dict[str, list[float]] = {}
-        timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0}
-        last_log_t, last_log_step, updates_since = time.time(), self.env_steps, 0
+        stop = _StopRequest()
         try:
-            env_obs = collector.reset()
-            lobs = self._learner_obs(env_obs)
-            if self.buffer is None:  # num_object_points=0: keep the env's own point count
-                self.buffer = self._new_buffer(len(lobs[0]["valid"]))
-            handles = [self.buffer.add_obs(o) for o in lobs]
-            ep_ret = [0.0] * self.num_envs
-            while self.env_steps < self.total_steps and time.time() < deadline:
-                t = time.time()
-                mode = "random" if self.env_steps < a.initial_steps else "explore"
-                actions, extra = self.policy.act(lobs, mode, self.rng)
-                timers["t_act"] += time.time() - t
-                overlap = cfg.train.overlap_collection and hasattr(collector, "step_async")
-                if overlap:  # envs step in their processes while the learner updates
-                    collector.step_async(actions)
-                    t = time.time()
-                    updates_since += self._updates(len(actions), acc)
-                    timers["t_update"] += time.time() - t
-                t = time.time()
-                results = collector.step_wait() if overlap else collector.step(actions)
-                timers["t_env"] += time.time() - t
-                for i, res in enumerate(results):
-                    if res.error is not None:
-                        self.env_errors += 1
-                        (self.out / "env_errors.log").open("a").write(f"step {self.env_steps} env {i}:\n{res.error}\n")
-                        lobs[i] = self._learner_obs([res.reset_obs])[0]
-                        handles[i] = self.buffer.add_obs(lobs[i])
-                        ep_ret[i] = 0.0
-                        continue
-                    nxt = self._learner_obs([res.obs])[0]
-                    nh = self.buffer.add_obs(nxt)
-                    self.buffer.add(handles[i], int(extra["learner_point"][i]), actions[i]["motion"],
-                                    a.reward_scale * res.reward, res.terminated, nh)
-                    self.env_steps += 1
-                    ep_ret[i] += res.reward
-                    if res.terminated or res.truncated:
-                        self.episodes += 1
-                        self.recent = (self.recent + [{"success": bool(res.info.get("success", False)),
-                                                       "return": ep_ret[i],
-                                                       "goal_distance": float(res.info.get("goal_distance", np.nan))}])[-100:]
-                        ep_ret[i] = 0.0
-                        lobs[i] = self._learner_obs([res.reset_obs])[0]
-                        handles[i] = self.buffer.add_obs(lobs[i])
-                    else:
-                        lobs[i], handles[i] = nxt, nh
+            with stop.on_sigint():
+                self._rollout = self._start_rollout(collector)
+                while self.env_steps < self.total_steps and time.time() < deadline and not stop.requested:
+                    before = self.env_steps
+                    self.collect_and_update(collector)
                     if bar is not None:
-                        bar.update(1)
-                if not overlap:
-                    t = time.time()
-                    updates_since += self._updates(sum(r.error is None for r in results), acc)
-                    timers["t_update"] += time.time() - t
-                # logging / eval / checkpoint
-                row = None
-                if self.env_steps - last_log_step >= cfg.train.log_every:
-                    now = time.time()
-                    sps = (self.env_steps - last_log_step) / max(now - last_log_t, 1e-9)
-                    row = self._row(acc, timers, sps, updates_since)
-                    last_log_t, last_log_step, acc, updates_since = now, self.env_steps, {}, 0
-                    timers = {k: 0.0 for k in timers}
-                    if bar is not None:
-                        bar.set_postfix(sps=f"{sps:.1f}", succ=f"{row['train_success']:.2f}", q=row["q_mean"])
-                if self.env_steps - self.last_eval >= cfg.train.eval_every and self.env_steps >= a.initial_steps:
-                    ev = self.evaluate(cfg.train.eval_episodes)
-                    row = row or self._row({}, None, float("nan"), 0)
-                    row["eval_success"], row["eval_final_distance"] = ev["success_rate"], ev["final_distance"]["mean"]
-                if row is not None:
-                    writer.writerow(row)
-                    csv_f.flush()
-                    if tb is not None:
-                        for k, v in row.items():
-                            if k != "step" and v != "" and v is not None:
-                                tb.add_scalar(k, float(v), self.env_steps)
-                if self.env_steps - self.last_ckpt >= cfg.train.checkpoint_every:
-                    self.save()
-            self.save()
+                        bar.update(self.env_steps - before)
+                    row = self.log_step(bar)
+                    row = self.evaluate_step(row)
+                    if row is not None:
+                        self.log.write(row, self.env_steps)
+                    self.checkpoint_step()
+                self.save()
         finally:
             if bar is not None:
                 bar.close()
             collector.close()
             if getattr(self, "_eval_collector", None) is not None:
                 self._eval_collector.close()
-            csv_f.close()
-            if tb is not None:
-                tb.close()
+            self.log.close()
         return {"env_steps": self.env_steps, "episodes": self.episodes, "best_eval_success": self.best[0],
-                "wall_s": self.elapsed_before + time.time() - self.t0, "env_errors": self.env_errors}
+                "wall_s": self.elapsed_before + time.time() - self.t0, "env_errors": self.env_errors,
+                "interrupted": stop.requested}
+
+    # -- collect ----------------------------------------------------------------------------------
+    def _start_rollout(self, collector: Collector) -> "_Rollout":
+        lobs = self._learner_obs(collector.reset())
+        if self.buffer is None:  # num_object_points=0: keep the env's own point count
+            self.buffer = self._new_buffer(len(lobs[0]["valid"]))
+        return _Rollout(lobs, [self.buffer.add_obs(o) for o in lobs], [0.0] * self.num_envs)
+
+    def collect_and_update(self, collector: Collector) -> None:
+        """One action per env, its transitions into the buffer, and the updates they earn.
+
+        With overlap_collection the envs step in their processes while the learner updates (the
+        updates then lag collection by one step); otherwise updates follow the step.
+        """
+        t = time.time()
+        mode = "random" if self.env_steps < self.cfg.algo.initial_steps else "explore"
+        actions, extra = self.policy.act(self._rollout.lobs, mode, self.rng)
+        self.timers["t_act"] += time.time() - t
+        overlap = self.cfg.train.overlap_collection and hasattr(collector, "step_async")
+        if overlap:
+            collector.step_async(actions)
+            self.update(len(actions))
+        t = time.time()
+        results = collector.step_wait() if overlap else collector.step(actions)
+        self.timers["t_env"] += time.time() - t
+        stored = self._store(results, actions, extra)
+        if not overlap:
+            self.update(stored)
+
+    def _store(self, results: list, actions: list[dict], extra: dict) -> int:
+        """Transitions into the buffer, finished episodes into `recent`; returns transitions stored."""
+        ro, scale = self._rollout, self.cfg.algo.reward_scale
+        stored = 0
+        for i, res in enumerate(results):
+            if res.error is not None:  # no transition; the collector already restarted the episode
+                self.env_errors += 1
+                with (self.out / "env_errors.log").open("a") as f:
+                    f.write(f"step {self.env_steps} env {i}:\n{res.error}\n")
+                ro.restart(i, self._learner_obs([res.reset_obs])[0], self.buffer)
+                continue
+            nxt = self._learner_obs([res.obs])[0]
+            nh = self.buffer.add_obs(nxt)
+            self.buffer.add(ro.handles[i], int(extra["learner_point"][i]), actions[i]["motion"],
+                            scale * res.reward, res.terminated, nh)
+            self.env_steps += 1
+            stored += 1
+            ro.returns[i] += res.reward
+            if res.terminated or res.truncated:
+                self.episodes += 1
+                self.recent = (self.recent + [{"success": bool(res.info.get("success", False)),
+                                               "return": ro.returns[i],
+                                               "goal_distance": float(res.info.get("goal_distance", np.nan))}])[-100:]
+                ro.restart(i, self._learner_obs([res.reset_obs])[0], self.buffer)
+            else:
+                ro.lobs[i], ro.handles[i] = nxt, nh
+        return stored
+
+    # -- update -----------------------------------------------------------------------------------
+    def update(self, new_transitions: int) -> int:
+        t = time.time()
+        done = self._updates(new_transitions, self.acc)
+        self.updates_since_log += done
+        self.timers["t_update"] += time.time() - t
+        return done
+
+    # -- log, evaluate, checkpoint ----------------------------------------------------------------
+    def log_step(self, bar=None) -> dict | None:
+        """A progress row every log_every env steps (losses averaged since the last row)."""
+        if self.env_steps - self.last_log_step < self.cfg.train.log_every:
+            return None
+        now = time.time()
+        sps = (self.env_steps - self.last_log_step) / max(now - self.last_log_t, 1e-9)
+        row = self._row(self.acc, self.timers, sps, self.updates_since_log)
+        self.last_log_t, self.last_log_step, self.acc, self.updates_since_log = now, self.env_steps, {}, 0
+        self.timers = {k: 0.0 for k in self.timers}
+        if bar is not None:
+            bar.set_postfix(sps=f"{sps:.1f}", succ=f"{row['train_success']:.2f}", q=row["q_mean"])
+        return row
+
+    def evaluate_step(self, row: dict | None) -> dict | None:
+        """Greedy evaluation every eval_every env steps once past the random phase; adds its columns."""
+        if self.env_steps - self.last_eval < self.cfg.train.eval_every or self.env_steps < self.cfg.algo.initial_steps:
+            return row
+        ev = self.evaluate(self.cfg.train.eval_episodes)
+        row = row or self._row({}, None, float("nan"), 0)
+        row["eval_success"], row["eval_final_distance"] = ev["success_rate"], ev["final_distance"]["mean"]
+        return row
+
+    def checkpoint_step(self) -> None:
+        if self.env_steps - self.last_ckpt >= self.cfg.train.checkpoint_every:
+            self.save()
 
     def _updates(self, new_transitions: int, acc: dict[str, list[float]]) -> int:
         """critic_updates_per_step updates per new transition, once past the random phase."""
