@@ -16,6 +16,9 @@ VARIANTS: dict[str, str] = {
     "single-planar": "hacman_drake.envs.pose_alignment:make_variant",
     "single-6d-fixed-init": "hacman_drake.envs.pose_alignment:make_variant",
     "single-6d": "hacman_drake.envs.pose_alignment:make_variant",
+    "cylindrical-planar": "hacman_drake.envs.pose_alignment:make_variant",
+    "cylindrical-6d-fixed-init": "hacman_drake.envs.pose_alignment:make_variant",
+    "cylindrical-6d": "hacman_drake.envs.pose_alignment:make_variant",
     "all-6d": "hacman_drake.envs.pose_alignment:make_variant",
     # kinematic toy (no physics) for fast learning checks
     "toy-planar": "hacman_drake.envs.toy:make_variant",
@@ -32,14 +35,17 @@ def _resolve(target: str) -> Callable[..., gym.Env]:
     return getattr(importlib.import_module(module), fn)
 
 
+def variant_object_set(variant: str) -> str:
+    """The object set a variant trains on (its factory module's VARIANT_CONFIGS; "train" if it has none)."""
+    if variant not in VARIANTS:
+        raise KeyError(f"unknown env variant {variant!r}; known: {sorted(VARIANTS)}")
+    module = importlib.import_module(VARIANTS[variant].split(":")[0])
+    return getattr(module, "VARIANT_CONFIGS", {}).get(variant, {}).get("object_set", "train")
+
+
 def make_env(variant: str, seed: int | None = None, **overrides: Any) -> gym.Env:
     """Build the env for a named task variant (see VARIANTS) with config overrides."""
     if variant not in VARIANTS:
         raise KeyError(f"unknown env variant {variant!r}; known: {sorted(VARIANTS)}")
     return _resolve(VARIANTS[variant])(variant=variant, seed=seed, **overrides)
 
-
-gym.register(
-    id="hacman_drake/PoseAlignment-v0",
-    entry_point="hacman_drake.envs.pose_alignment:PoseAlignmentEnv",
-)

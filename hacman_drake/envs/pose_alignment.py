@@ -262,7 +262,11 @@ VARIANT_CONFIGS = {
     "single-planar": dict(task="planar", object_set="single-cube"),
     "single-6d-fixed-init": dict(task="6d-fixed-init", object_set="single-cube"),
     "single-6d": dict(task="6d", object_set="single-cube"),
-    "all-6d": dict(task="6d", object_set="all", size_scale_range=(0.8, 1.2)),
+    # Training variants train on the train split; `eval --split` picks the evaluation split.
+    "cylindrical-planar": dict(task="planar", object_set="cylindrical-train"),
+    "cylindrical-6d-fixed-init": dict(task="6d-fixed-init", object_set="cylindrical-train"),
+    "cylindrical-6d": dict(task="6d", object_set="cylindrical-train"),
+    "all-6d": dict(task="6d", object_set="train", size_scale_range=(0.8, 1.2)),
 }
 
 

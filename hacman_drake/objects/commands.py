@@ -43,6 +43,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--no-preview", action="store_true", help="skip the PNG grid")
     b.set_defaults(func=cmd_build)
 
+    rs = sub.add_parser("resplit", help="redraw the train / unseen / cylindrical split of the built objects (no drops)")
+    rs.add_argument("--seed", type=int, default=0)
+    rs.set_defaults(func=cmd_resplit)
+
     ls = sub.add_parser("list", help="table of objects: name, category, split, pieces, mass, poses, extent")
     ls.add_argument("set", nargs="?", default=None, help="an object set (all, train, ...); default every object")
     ls.set_defaults(func=cmd_list)
@@ -131,19 +135,37 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_resplit(args: argparse.Namespace) -> int:
+    from hacman_drake.objects.build import BuildConfig, resplit
+    from hacman_drake.objects.dataset import CYLINDRICAL, SPLIT_FILE
+
+    try:
+        split = resplit(BuildConfig(seed=args.seed))
+    except RuntimeError as err:
+        return _fail(str(err))
+    sizes = ", ".join(f"{k} {len(v)}" for k, v in split.items() if k != CYLINDRICAL)
+    cyl = " / ".join(str(len(v)) for v in split[CYLINDRICAL].values())
+    print(f"split: {sizes}; cylindrical subset {cyl}; wrote {SPLIT_FILE}")
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
-    from hacman_drake.objects.dataset import load_object_set, load_spec, object_dirs
+    from hacman_drake.objects.dataset import CYLINDRICAL, load_cylindrical, load_object_set, load_spec, object_dirs
 
     try:
         specs = load_object_set(args.set) if args.set else [load_spec(n) for n in object_dirs()]
-    except KeyError as err:
+        subset = {n for names in load_cylindrical().values() for n in names}
+    except (KeyError, ValueError) as err:
         return _fail(err.args[0])
-    print(f"{'name':18s} {'category':14s} {'split':16s} {'pieces':>6s} {'mass_g':>7s} {'poses':>5s}  extent_cm")
+    # `cyl`: in the paper's cylindrical subset (yes), or cylindrical in shape but outside it (shape)
+    print(f"{'name':18s} {'category':14s} {'split':16s} {'cyl':>5s} {'pieces':>6s} {'mass_g':>7s} {'poses':>5s}  extent_cm")
     for s in specs:
         ext = " x ".join(f"{e * 100:4.1f}" for e in s.extent_m)
-        print(f"{s.name:18s} {s.category:14s} {s.split:16s} {s.convex_pieces:6d} {s.mass_kg * 1000:7.1f} "
+        cyl = "yes" if s.name in subset else ("shape" if s.cylindrical else "-")
+        print(f"{s.name:18s} {s.category:14s} {s.split:16s} {cyl:>5s} {s.convex_pieces:6d} {s.mass_kg * 1000:7.1f} "
               f"{len(s.stable_poses):5d}  {ext}")
-    print(f"{len(specs)} objects")
+    n_cyl = sum(s.name in subset for s in specs)
+    print(f"{len(specs)} objects, {n_cyl} in the {CYLINDRICAL} subset")
     return 0
 
 

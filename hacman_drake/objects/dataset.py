@@ -19,6 +19,10 @@ from hacman_drake.objects.stable_poses import META, OBJECTS_DIR, ObjectMeta, loa
 SPLIT_FILE = OBJECTS_DIR / "split.yaml"
 SPLITS = ("train", "unseen-instance", "unseen-category")
 SINGLE_CUBE = "cube"
+# The paper's Cylindrical Objects (App. A.1): a subset of each split, 9 / 3 / 4 objects, named
+# `cylindrical-<split>`; `cylindrical` is all of it.
+CYLINDRICAL = "cylindrical"
+CYLINDRICAL_SETS = tuple(f"{CYLINDRICAL}-{s}" for s in SPLITS)
 
 
 @dataclass
@@ -39,6 +43,38 @@ def load_split(path: Path = SPLIT_FILE) -> dict[str, list[str]]:
     if not path.is_file():
         return {}
     return {k: list(v) for k, v in (yaml.safe_load(path.read_text()).get("splits") or {}).items()}
+
+
+def load_cylindrical(path: Path = SPLIT_FILE) -> dict[str, list[str]]:
+    """split name -> the cylindrical subset's objects in it (split.yaml's `cylindrical` mapping)."""
+    if not path.is_file():
+        return {}
+    data = yaml.safe_load(path.read_text()).get(CYLINDRICAL) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: `cylindrical` must map each split to its objects; rebuild with "
+                         "`hacman-drake objects resplit`")
+    return {k: list(v) for k, v in data.items()}
+
+
+def object_set_for_split(train_set: str, split: str) -> str:
+    """The object set to evaluate `split` on, for a variant that trains on `train_set`: the
+    cylindrical variants stay within the cylindrical subset, every other variant uses the split."""
+    if split not in SPLITS:
+        raise KeyError(f"unknown split {split!r}; known: {list(SPLITS)}")
+    return f"{CYLINDRICAL}-{split}" if train_set.startswith(CYLINDRICAL) else split
+
+
+def common_categories(object_set: str, split_file: Path = SPLIT_FILE) -> set[str] | None:
+    """Categories that the training split and the unseen-instance split share (the paper's Table 3
+    "common categories" rows), for a set that is one of those splits; None for any other set."""
+    family = CYLINDRICAL if object_set.startswith(CYLINDRICAL) else None
+    split = object_set.removeprefix(f"{CYLINDRICAL}-") if family else object_set
+    if split not in ("train", "unseen-instance"):
+        return None
+    groups = load_cylindrical(split_file) if family else load_split(split_file)
+    cats = {s: {ObjectMeta.load(OBJECTS_DIR / n).category for n in groups.get(s, [])}
+            for s in ("train", "unseen-instance")}
+    return cats["train"] & cats["unseen-instance"]
 
 
 def object_dirs(root: Path = OBJECTS_DIR) -> dict[str, Path]:
@@ -75,7 +111,7 @@ def load_spec(name: str, root: Path = OBJECTS_DIR, split_file: Path = SPLIT_FILE
 
 
 def set_names() -> list[str]:
-    return ["single-cube", "cylindrical", "all", *SPLITS]
+    return ["single-cube", CYLINDRICAL, *CYLINDRICAL_SETS, "all", *SPLITS]
 
 
 def object_set_members(name: str, root: Path = OBJECTS_DIR, split_file: Path = SPLIT_FILE) -> list[str]:
@@ -84,11 +120,11 @@ def object_set_members(name: str, root: Path = OBJECTS_DIR, split_file: Path = S
         return [SINGLE_CUBE]
     if name in SPLITS:
         return list(splits.get(name, []))
-    if name in ("all", "cylindrical"):
-        members = [n for s in SPLITS for n in splits.get(s, [])]
-        if name == "cylindrical":
-            members = [n for n in members if ObjectMeta.load(root / n).cylindrical]
-        return members
+    if name == "all":
+        return [n for s in SPLITS for n in splits.get(s, [])]
+    if name == CYLINDRICAL or name in CYLINDRICAL_SETS:
+        cyl = load_cylindrical(split_file)
+        return [n for s in SPLITS if name in (CYLINDRICAL, f"{CYLINDRICAL}-{s}") for n in cyl.get(s, [])]
     if name in object_dirs(root):
         return [name]
     raise KeyError(
@@ -97,7 +133,8 @@ def object_set_members(name: str, root: Path = OBJECTS_DIR, split_file: Path = S
 
 
 def load_object_set(name: str, root: Path = OBJECTS_DIR, split_file: Path = SPLIT_FILE) -> list[ObjectSpec]:
-    """Objects of a named set (`single-cube`, `cylindrical`, `all`, a split) or one object by name."""
+    """Objects of a named set (`single-cube`, `all`, a split, `cylindrical`, `cylindrical-<split>`) or
+    one object by name."""
     members = object_set_members(name, root, split_file)
     if not members:
         raise KeyError(f"object set {name!r} is empty; run `hacman-drake objects build`")

@@ -60,13 +60,24 @@ def test_split_invariants():
     assert all(o.split == s for s in SPLITS for o in specs[s])
     all_ = load_object_set("all")
     assert len(all_) == 44 and {o.name for o in all_} == {o.name for s in SPLITS for o in specs[s]}
-    cyl = load_object_set("cylindrical")
-    assert cyl and all(o.cylindrical for o in cyl)
-    assert {o.name for o in cyl} == {o.name for o in all_ if o.cylindrical}
-    assert {o.split for o in cyl} == set(SPLITS)
-    recorded = yaml.safe_load(SPLIT_FILE.read_text())
-    assert sorted(recorded["cylindrical"]) == sorted(o.name for o in cyl)
     assert len({o.category for o in all_}) >= 12
+
+
+def test_cylindrical_subset_matches_the_paper():
+    """App. A.1: 9 train, 3 unseen-instance, 4 unseen-category objects, each inside its split."""
+    cyl = load_object_set("cylindrical")
+    assert len(cyl) == 16 and all(o.cylindrical for o in cyl)
+    sizes = {}
+    for s in SPLITS:
+        part = load_object_set(f"cylindrical-{s}")
+        assert all(o.split == s for o in part)
+        sizes[s] = len(part)
+    assert sizes == {"train": 9, "unseen-instance": 3, "unseen-category": 4}
+    train_cats = {o.category for o in load_object_set("cylindrical-train")}
+    assert {o.category for o in load_object_set("cylindrical-unseen-instance")} <= train_cats
+    assert not {o.category for o in load_object_set("cylindrical-unseen-category")} & train_cats
+    recorded = yaml.safe_load(SPLIT_FILE.read_text())
+    assert sorted(n for v in recorded["cylindrical"].values() for n in v) == sorted(o.name for o in cyl)
 
 
 def test_object_sets_and_unknown_names():
@@ -117,7 +128,7 @@ def test_split_and_shapes_are_reproducible_from_the_seed():
     recorded = yaml.safe_load(SPLIT_FILE.read_text())
     splits = recorded["splits"]
     kept = {n: ObjectMeta.load(OBJECTS_DIR / n) for s in splits.values() for n in s}
-    assert make_split(kept, BuildConfig(seed=recorded["seed"])) == splits
+    assert make_split(kept, BuildConfig(seed=recorded["seed"])) == {**splits, "cylindrical": recorded["cylindrical"]}
     jobs = {j.name: j for j in plan(BuildConfig(seed=recorded["seed"]))}
     for name in ("mug_02", "arch_00", "prism_00"):
         meta = kept[name]
