@@ -9,6 +9,8 @@ from pathlib import Path
 
 import yaml
 
+from hacman_drake.cli_args import RUNS_DIR, check_out_dir, out_dir, positive_float, positive_int
+
 
 def _default_device() -> str:
     import torch
@@ -28,13 +30,16 @@ def _kv(items: list[str]) -> dict:
 
 def add_parser(subparsers) -> None:
     t = subparsers.add_parser("train", help="train HACMan (hybrid TD3 with actor/critic maps)")
-    t.add_argument("--variant", default="single-planar", help="env variant (hacman_drake.envs.VARIANTS)")
-    t.add_argument("--steps", type=int, default=None, help="total env steps (default: the config's)")
-    t.add_argument("--workers", type=int, default=None, help="env worker processes")
-    t.add_argument("--out", required=True, help="run folder (logs, checkpoints)")
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--variant", default=None,
+                   help="env variant (hacman_drake.envs.VARIANTS; default single-planar, or the resumed run's)")
+    t.add_argument("--steps", type=positive_int, default=None, help="total env steps (default: the config's)")
+    t.add_argument("--workers", type=positive_int, default=None, help="env worker processes")
+    t.add_argument("--out", type=out_dir, required=True, help="run folder (logs, checkpoints)")
+    t.add_argument("--seed", type=int, default=None, help="default 0, or the resumed run's")
     t.add_argument("--device", choices=["cpu", "cuda"], default=None, help="default: cuda when present")
-    t.add_argument("--resume", action="store_true", help="continue the run in --out from its latest checkpoint")
+    t.add_argument("--resume", action="store_true",
+                   help="continue the run in --out from its latest checkpoint, with its recorded variant, "
+                        "seed, config and env options")
     t.add_argument("--config", default=None,
                    help="named config (paper|cpu-small; default paper on CUDA, cpu-small on CPU) or a YAML file")
     t.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -42,7 +47,8 @@ def add_parser(subparsers) -> None:
     t.add_argument("--ablation", default=None, help="greedy | random-location | no-actor-map (configs.ABLATIONS)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
-    t.add_argument("--max-minutes", type=float, default=None, help="stop with a checkpoint after this wall time")
+    t.add_argument("--max-minutes", type=positive_float, default=None,
+                   help="stop with a checkpoint after this wall time")
     t.add_argument("--no-progress", action="store_true")
     t.set_defaults(func=run_train)
 
@@ -50,13 +56,16 @@ def add_parser(subparsers) -> None:
     e.add_argument("--checkpoint", required=True, help="checkpoint folder, its weights.pt, or a run folder")
     e.add_argument("--variant", default=None, help="env variant (default: the one it was trained on)")
     e.add_argument("--split", default=None, choices=["train", "unseen-instance", "unseen-category"],
-                   help="object set (passed to the env as object_set=...)")
-    e.add_argument("--episodes", type=int, default=100)
-    e.add_argument("--max-steps", type=int, default=None, help="episode length (passed to the env as max_steps)")
-    e.add_argument("--workers", type=int, default=2)
+                   help="evaluation split (default: the set the variant trains on); the cylindrical variants "
+                        "evaluate on that split's cylindrical subset")
+    e.add_argument("--episodes", type=positive_int, default=100)
+    e.add_argument("--max-steps", type=positive_int, default=None,
+                   help="episode length (passed to the env as max_steps)")
+    e.add_argument("--workers", type=positive_int, default=2)
     e.add_argument("--seed", type=int, default=12345)
     e.add_argument("--device", choices=["cpu", "cuda"], default=None)
-    e.add_argument("--out", default=None, help="results folder (default: <checkpoint>/eval-<variant>-<split>)")
+    e.add_argument("--out", type=out_dir, default=None,
+                   help="results folder (default: runs/eval-<checkpoint>-<variant>-<object set>)")
     e.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE")
     e.add_argument("--goal-source", choices=["ground_truth", "registration"], default=None,
                    help="goal flow from ground truth (default) or point-cloud registration; with registration "
@@ -75,7 +84,34 @@ def _load_cfg(name: str | None, device: str):
     return named_config(name)
 
 
+def _fail(command: str, msg: str) -> int:
+    print(f"hacman-drake {command}: {msg}", file=sys.stderr)
+    return 2
+
+
+def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | None]:
+    """(the run's recorded variant, seed and env options; an error message for a conflicting flag)."""
+    from hacman_drake.learning.checkpoint import load_checkpoint
+
+    _, _, _, meta = load_checkpoint(out, prefer="latest")
+    rec = {"variant": meta.get("variant"), "seed": meta.get("seed"), "env_overrides": meta.get("env_overrides") or {}}
+    if rec["variant"] is None or rec["seed"] is None:
+        return rec, f"the latest checkpoint in {out} does not record its variant and seed; cannot resume safely"
+    given = {"--variant": (args.variant, rec["variant"]), "--seed": (args.seed, rec["seed"]),
+             "--env-opt": (_kv(args.env_opt) if args.env_opt else None, rec["env_overrides"])}
+    for flag, (value, recorded) in given.items():
+        if value is not None and value != recorded:
+            return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
+                         f"{flag} {value!r} conflicts with it. Drop the flag, or start a new run with another --out")
+    for flag, value in (("--config", args.config), ("--set", args.set), ("--ablation", args.ablation)):
+        if value:
+            return rec, (f"--resume keeps the config recorded in {out / 'config.yaml'}; {flag} cannot change it. "
+                         "Drop the flag, or start a new run with another --out")
+    return rec, None
+
+
 def run_train(args: argparse.Namespace) -> int:
+    from hacman_drake.envs import VARIANTS
     from hacman_drake.learning.checkpoint import CheckpointError
     from hacman_drake.learning.configs import apply_overrides, load_config
     from hacman_drake.learning.train import RunOptions, Trainer
@@ -84,60 +120,77 @@ def run_train(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.resume:
         if not (out / "config.yaml").exists():
-            print(f"hacman-drake train: nothing to resume in {out} (no config.yaml)", file=sys.stderr)
-            return 2
-        cfg = load_config(out / "config.yaml")
+            return _fail("train", f"nothing to resume in {out} (no config.yaml)")
+        try:
+            cfg = load_config(out / "config.yaml", complete=True)
+            rec, conflict = _resume_settings(args, out)
+        except (CheckpointError, ValueError) as err:
+            return _fail("train", str(err))
+        if conflict:
+            return _fail("train", conflict)
+        variant, seed, env_overrides = rec["variant"], rec["seed"], rec["env_overrides"]
     else:
         if (out / "checkpoints" / "latest.json").exists():
-            print(f"hacman-drake train: {out} already holds a run; pass --resume or choose another --out",
-                  file=sys.stderr)
-            return 2
+            return _fail("train", f"{out} already holds a run; pass --resume or choose another --out")
         from hacman_drake.learning.configs import ABLATIONS
 
         if args.ablation and args.ablation not in ABLATIONS:
-            print(f"hacman-drake train: unknown ablation {args.ablation!r}; known: {sorted(ABLATIONS)}", file=sys.stderr)
-            return 2
+            return _fail("train", f"unknown ablation {args.ablation!r}; known: {sorted(ABLATIONS)}")
         try:
             cfg = apply_overrides(_load_cfg(args.config, device), ABLATIONS.get(args.ablation, []) + args.set)
-        except (ValueError, KeyError) as err:
-            print(f"hacman-drake train: {err}", file=sys.stderr)
-            return 2
-    opts = RunOptions(variant=args.variant, out_dir=out, seed=args.seed, device=device, total_steps=args.steps,
-                      num_workers=args.workers, env_overrides=_kv(args.env_opt), processes=not args.in_process,
+        except (ValueError, KeyError, OSError) as err:
+            return _fail("train", str(err))
+        variant, seed, env_overrides = args.variant or "single-planar", args.seed or 0, _kv(args.env_opt)
+    if variant not in VARIANTS:
+        return _fail("train", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
+    opts = RunOptions(variant=variant, out_dir=out, seed=seed, device=device, total_steps=args.steps,
+                      num_workers=args.workers, env_overrides=env_overrides, processes=not args.in_process,
                       max_minutes=args.max_minutes, progress=not args.no_progress)
     try:
         summary = Trainer(cfg, opts, resume=args.resume).run()
     except CheckpointError as err:
-        print(f"hacman-drake train: {err}", file=sys.stderr)
-        return 2
+        return _fail("train", str(err))
     print(json.dumps(summary))
+    if summary.get("interrupted"):
+        print(f"hacman-drake train: interrupted at step {summary['env_steps']}; checkpoint written. Continue with "
+              f"`hacman-drake train --resume --out {out}`", file=sys.stderr)
+        return 130
     return 0
 
 
 def run_eval(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from hacman_drake.envs import VARIANTS, variant_object_set
     from hacman_drake.learning.checkpoint import CheckpointError, load_policy, resolve
     from hacman_drake.learning.collect import make_collector
-    from hacman_drake.learning.evaluate import format_table, run_episodes, summarize, write_report
+    from hacman_drake.learning.evaluate import add_subset_row, format_table, run_episodes, summarize, write_report
     from hacman_drake.learning.location_policy import HybridPolicy
+    from hacman_drake.objects.dataset import common_categories, object_set_for_split
 
     device = args.device or _default_device()
     try:
         folder = resolve(args.checkpoint)
         agent, cfg, meta = load_policy(folder, device)
     except CheckpointError as err:
-        print(f"hacman-drake eval: {err}", file=sys.stderr)
-        return 2
+        return _fail("eval", str(err))
     variant = args.variant or meta.get("variant") or "single-planar"
+    if variant not in VARIANTS:
+        return _fail("eval", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     overrides = dict(meta.get("env_overrides") or {})
     overrides.update(_kv(args.env_opt))
+    train_set = overrides.get("object_set") or variant_object_set(variant)
     if args.split:
-        overrides["object_set"] = args.split
+        overrides["object_set"] = object_set_for_split(train_set, args.split)
+    object_set = overrides.get("object_set") or train_set
     if args.max_steps:
         overrides["max_steps"] = args.max_steps
     if args.goal_source is not None:
         overrides["goal_source"] = args.goal_source
+    out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}"
+    problem = check_out_dir(out)
+    if problem:
+        return _fail("eval", problem)
     collector = make_collector(variant, min(args.workers, args.episodes), args.seed, overrides,
                                processes=not args.in_process)
     try:
@@ -146,10 +199,12 @@ def run_eval(args: argparse.Namespace) -> int:
     finally:
         collector.close()
     summary = summarize(records)
-    summary.update({"checkpoint": str(folder), "variant": variant, "split": args.split or "train",
+    common = common_categories(object_set)
+    if common is not None:  # the paper's Table 3 "common categories" row
+        add_subset_row(summary, records, common, f"{object_set} (common categories)")
+    summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set,
                     "env_overrides": overrides, "trained_steps": meta.get("step")})
-    out = Path(args.out or folder / f"eval-{variant}-{args.split or 'train'}")
-    write_report(records, summary, out, title=f"{variant} {args.split or 'train'}: success "
+    write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))
     if overrides.get("goal_source") == "registration":

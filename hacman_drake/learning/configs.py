@@ -117,7 +117,40 @@ class Config:
             raise ValueError("need 0<=gamma<=1, beta>0, 0<=epsilon<=1")
         if a.q_clamp[0] >= a.q_clamp[1]:
             raise ValueError(f"algo.q_clamp must be (low, high) with low < high, got {a.q_clamp}")
+        self._validate_sizes()
         return self
+
+    def _validate_sizes(self) -> None:
+        """Counts and rates a run cannot mean anything with (batch_size=0 gives NaN losses, rc 0)."""
+        a, o, t = self.algo, self.obs, self.train
+        at_least = {"algo.batch_size": (a.batch_size, 1), "algo.policy_delay": (a.policy_delay, 1),
+                    "algo.initial_steps": (a.initial_steps, 0),
+                    "obs.num_object_points": (o.num_object_points, 0),
+                    "obs.num_background_points": (o.num_background_points, 0),
+                    "train.total_steps": (t.total_steps, 1), "train.num_workers": (t.num_workers, 1),
+                    "train.buffer_size": (t.buffer_size, 1), "train.eval_every": (t.eval_every, 1),
+                    "train.eval_episodes": (t.eval_episodes, 1), "train.checkpoint_every": (t.checkpoint_every, 1),
+                    "train.log_every": (t.log_every, 1), "train.torch_threads": (t.torch_threads, 0),
+                    "network.backbone.max_neighbors": (self.network.backbone.max_neighbors, 1),
+                    "network.backbone.interp_k": (self.network.backbone.interp_k, 1)}
+        for key, (value, low) in at_least.items():
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"{key} must be an integer, got {value!r}")
+            if value < low:
+                raise ValueError(f"{key} must be >= {low}, got {value}")
+        positive = {"algo.lr": a.lr, "algo.tau": a.tau, "algo.beta": a.beta}
+        for key, value in positive.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                raise ValueError(f"{key} must be a positive number, got {value!r}")
+        non_negative = {"algo.critic_updates_per_step": a.critic_updates_per_step,
+                        "algo.exploration_noise": a.exploration_noise, "algo.target_noise": a.target_noise,
+                        "algo.target_noise_clip": a.target_noise_clip, "algo.reward_scale": a.reward_scale,
+                        "algo.grad_clip": a.grad_clip}
+        for key, value in non_negative.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+                raise ValueError(f"{key} must be a number >= 0, got {value!r}")
+        if a.tau > 1:
+            raise ValueError(f"algo.tau must lie in (0, 1], got {a.tau}")
 
 
 def cpu_small() -> Config:
@@ -162,16 +195,20 @@ def named_config(name: str) -> Config:
     return NAMED_CONFIGS[name]().validate()
 
 
+_SECTIONS = {"BackboneConfig": BackboneConfig, "NetworkConfig": NetworkConfig, "ObsConfig": ObsConfig,
+             "AlgoConfig": AlgoConfig, "TrainConfig": TrainConfig}
+
+
 def _build(cls: type, data: dict[str, Any]) -> Any:
     kwargs = {}
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key, value in data.items():
         if key not in fields:
             raise ValueError(f"unknown config key {cls.__name__}.{key}")
-        ftype = fields[key].type
-        sub = {"BackboneConfig": BackboneConfig, "NetworkConfig": NetworkConfig, "ObsConfig": ObsConfig,
-               "AlgoConfig": AlgoConfig, "TrainConfig": TrainConfig}.get(str(ftype))
-        if sub is not None and isinstance(value, dict):
+        sub = _SECTIONS.get(str(fields[key].type))
+        if sub is not None:
+            if not isinstance(value, dict):
+                raise ValueError(f"config section {cls.__name__}.{key} must be a mapping, got {value!r}")
             value = _build(sub, value)
         elif key == "q_clamp":
             value = tuple(float(v) for v in value)
@@ -179,11 +216,42 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
     return cls(**kwargs)
 
 
-def config_from_dict(data: dict[str, Any]) -> Config:
+# Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
+# a checkpoint written before a key existed may lack exactly these and nothing else.
+ADDED_LATER = frozenset({"train.overlap_collection"})
+
+
+def missing_keys(data: dict[str, Any], cls: type = None, prefix: str = "") -> list[str]:
+    """Dotted keys of the config schema absent from `data` (nested sections included)."""
+    cls = cls or Config
+    missing = []
+    for f in dataclasses.fields(cls):
+        key = prefix + f.name
+        sub = _SECTIONS.get(str(f.type))
+        if f.name not in data:
+            missing.append(key)
+        elif sub is not None and isinstance(data[f.name], dict):
+            missing += missing_keys(data[f.name], sub, key + ".")
+    return missing
+
+
+def config_from_dict(data: dict[str, Any], complete: bool = False) -> Config:
+    """A validated Config. complete=True (checkpoints, run folders): every key must be present, so a
+    trained value is never silently replaced by today's default (e.g. 400 points for a 32-point net)."""
+    if not isinstance(data, dict):
+        raise ValueError(f"config must be a mapping, got {type(data).__name__}")
     version = data.get("format_version")
     if version != FORMAT_VERSION:
         raise ValueError(f"config format_version {version!r} is not supported (this build reads {FORMAT_VERSION})")
-    return _build(Config, data).validate()
+    if complete:
+        absent = [k for k in missing_keys(data) if k not in ADDED_LATER]
+        if absent:
+            raise ValueError(f"config is incomplete: missing {', '.join(absent)} (a checkpoint's config must "
+                             "list every key; write it with save_config)")
+    try:
+        return _build(Config, data).validate()
+    except TypeError as err:  # a section given as a scalar, or a wrong shape
+        raise ValueError(f"config has a value of the wrong type: {err}") from err
 
 
 def config_to_dict(cfg: Config) -> dict[str, Any]:
@@ -196,8 +264,11 @@ def save_config(cfg: Config, path: str | Path) -> None:
     Path(path).write_text(yaml.safe_dump(config_to_dict(cfg), sort_keys=False))
 
 
-def load_config(path: str | Path) -> Config:
-    return config_from_dict(yaml.safe_load(Path(path).read_text()))
+def load_config(path: str | Path, complete: bool = False) -> Config:
+    try:
+        return config_from_dict(yaml.safe_load(Path(path).read_text()), complete=complete)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from err
 
 
 def apply_overrides(cfg: Config, items: list[str]) -> Config:

@@ -57,6 +57,16 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     return records
 
 
+def add_subset_row(summary: dict, records: list[dict], categories: set[str], label: str) -> None:
+    """A row over the episodes of some categories (Table 3's "common categories"), in summary["rows"]."""
+    rs = [r for r in records if r.get("category") in categories]
+    k = sum(r["success"] for r in rs)
+    summary.setdefault("rows", {})[label] = {
+        "episodes": len(rs), "successes": k, "success_rate": k / len(rs) if rs else float("nan"),
+        "ci95": list(wilson_interval(k, len(rs))), "categories": sorted(categories),
+        "objects": len({r.get("object") for r in rs})}
+
+
 def format_table(summary: dict) -> str:
     lines = [f"{'category':<20} {'episodes':>8} {'success':>8}  95% CI",
              "-" * 52]
@@ -64,6 +74,9 @@ def format_table(summary: dict) -> str:
         lines.append(f"{c:<20} {s['episodes']:>8d} {s['success_rate']:>8.3f}  [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}]")
     lo, hi = summary["ci95"]
     lines.append(f"{'all':<20} {summary['episodes']:>8d} {summary['success_rate']:>8.3f}  [{lo:.3f}, {hi:.3f}]")
+    for label, s in summary.get("rows", {}).items():
+        lines.append(f"{label:<20} {s['episodes']:>8d} {s['success_rate']:>8.3f}  [{s['ci95'][0]:.3f}, "
+                     f"{s['ci95'][1]:.3f}]  ({s['objects']} objects)")
     return "\n".join(lines)
 
 
