@@ -12,13 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
+from hacman_drake.cli_args import out_dir, positive_int
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("demo", help="run a few episodes with a policy and write a recording")
-    p.add_argument("--episodes", type=int, default=3)
+    p.add_argument("--episodes", type=positive_int, default=3)
     p.add_argument("--variant", default="single-planar")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="demo_out", help="output folder (HTML recording, PNGs)")
+    p.add_argument("--out", type=out_dir, default="demo_out", help="output folder (HTML recording, PNGs)")
     p.add_argument("--policy", default="auto", help="auto | scripted | PATH to a checkpoint")
     p.add_argument("--meshcat", action="store_true", help="serve the live Meshcat view instead of only recording")
     p.set_defaults(func=run_demo)
@@ -40,6 +42,28 @@ def _load_policy(choice: str):
 
 
 def run_demo(args: argparse.Namespace) -> int:
+    """The episodes, with what `eval` reports in one line (bad checkpoint, variant)."""
+    import sys
+
+    from hacman_drake.config_checks import ConfigError
+    from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS
+
+    if args.variant not in VARIANT_CONFIGS:  # the Drake variants: the demo records the Drake scene
+        print(f"hacman-drake demo: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}",
+              file=sys.stderr)
+        return 2
+    try:
+        from hacman_drake.learning.checkpoint import CheckpointError
+    except ImportError:  # a build without the learner: only the scripted policy
+        CheckpointError = ConfigError  # noqa: N806
+    try:
+        return _demo(args)
+    except (CheckpointError, ConfigError) as err:
+        print(f"hacman-drake demo: {err}", file=sys.stderr)
+        return 2
+
+
+def _demo(args: argparse.Namespace) -> int:
     from pydrake.geometry import Meshcat
 
     from hacman_drake.envs import make_env
@@ -50,8 +74,8 @@ def run_demo(args: argparse.Namespace) -> int:
     meshcat = Meshcat()
     if args.meshcat:
         print(f"Meshcat live view: {meshcat.web_url()}")
+    name, policy = _load_policy(args.policy)  # first: a bad checkpoint fails before the scene is built
     env = make_env(args.variant, seed=args.seed, meshcat=meshcat)
-    name, policy = _load_policy(args.policy)
     print(f"demo: variant {args.variant}, policy {name}, {args.episodes} episodes, output in {out.resolve()}")
     recording_started = False
     successes = 0

@@ -122,12 +122,13 @@ class Scenario:
 
 
 def load_scenario(filename: "str | Path | None" = None, data: "str | None" = None) -> "Scenario":
-    """Load a scenario from YAML; keys that are absent keep their defaults."""
+    """Load a scenario from YAML; keys that are absent keep their defaults. Values are checked
+    (config_checks.check_scenario): a bad one raises ConfigError naming the key and the file."""
+    from hacman_drake.config_checks import load_checked_scenario
+
     if filename is None and data is None:
         return Scenario()
-    if filename is not None:
-        return yaml_load_typed(schema=Scenario, filename=str(filename), defaults=Scenario())
-    return yaml_load_typed(schema=Scenario, data=data, defaults=Scenario())
+    return load_checked_scenario(Scenario, filename, data)
 
 
 def dump_scenario(scenario: Scenario) -> str:

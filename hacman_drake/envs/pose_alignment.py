@@ -16,10 +16,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hacman_drake.config_checks import check_env_config
 from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs.backend import WorldBackend
-from hacman_drake.envs.spaces import OBS_KEYS, action_space, observation_space, validate_action
+from hacman_drake.envs.spaces import OBS_KEYS, action_space, check_can_step, observation_space, validate_action
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
 from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig
@@ -68,6 +69,7 @@ class PoseAlignmentConfig:
             raise ValueError(f"unknown goal_source {self.goal_source!r}; choose ground_truth or registration")
         if self.engine not in ENGINES:
             raise ValueError(f"unknown engine {self.engine!r}; choose one of {ENGINES}")
+        check_env_config(self)  # finite, non-negative, ordered values; raises ConfigError naming the key
 
 
 class PoseAlignmentEnv(gym.Env):
@@ -98,6 +100,7 @@ class PoseAlignmentEnv(gym.Env):
         self._steps = 0
         self._command_id = 0
         self._pending_seed: int | None = None  # seed for the first reset when none is given
+        self._episode_over = self._closed = False
         self._goal_cloud: np.ndarray | None = None
         self._true_flow = np.zeros((n, 3), np.float32)
         self._flow = None  # the FlowEstimate of the current observation
@@ -116,6 +119,8 @@ class PoseAlignmentEnv(gym.Env):
 
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        check_can_step(True, False, self._closed)
+        self._episode_over = False
         if seed is None and self._pending_seed is not None:
             seed, self._pending_seed = self._pending_seed, None
         super().reset(seed=seed)
@@ -136,8 +141,7 @@ class PoseAlignmentEnv(gym.Env):
         return obs, self._info(obs, executed=True, reason="reset")
 
     def step(self, action: dict):
-        if self._obs is None:
-            raise RuntimeError("call reset() before step()")
+        check_can_step(self._obs is not None, self._episode_over, self._closed)
         idx, motion = validate_action(action, self._obs)
         self._command_id += 1
         cmd = PrimitiveCommand(
@@ -162,9 +166,11 @@ class PoseAlignmentEnv(gym.Env):
         info["failure"] = failure
         terminated = bool(info["success"] or failure)
         truncated = bool(not terminated and self._steps >= self.config.max_steps)
+        self._episode_over = terminated or truncated
         return obs, rules.reward(info["goal_distance"]), terminated, truncated, info
 
     def close(self) -> None:
+        self._closed = True
         if self._scale_dir is not None:  # the scaled SDF copies written for size randomisation
             shutil.rmtree(self._scale_dir, ignore_errors=True)
             self._scale_dir = None

@@ -45,14 +45,35 @@ class InvalidActionError(ValueError):
     """An action the env cannot execute: not an object point, out of range, or NaN."""
 
 
+class EpisodeOverError(RuntimeError):
+    """step() with no episode running: before reset(), after termination or truncation, or after close()."""
+
+
+def check_can_step(reset_done: bool, episode_over: bool, closed: bool) -> None:
+    """The gymnasium contract every HACMan env enforces, so a driver loop that misses `truncated`
+    fails loudly instead of stepping past max_steps."""
+    if closed:
+        raise EpisodeOverError("the env is closed; make a new one")
+    if not reset_done:
+        raise EpisodeOverError("call reset() before step()")
+    if episode_over:
+        raise EpisodeOverError("the episode has ended (terminated or truncated); call reset() before step()")
+
+
+def _point_index(point) -> int:
+    """An integer index as given (int, numpy integer, or a one-element integer array); 3.7, "3" and
+    True are rejected rather than cast to 3, 3 and 1."""
+    arr = np.asarray(point)
+    if isinstance(point, (bool, np.bool_)) or arr.dtype.kind not in "iu" or arr.size != 1:
+        raise InvalidActionError(f"action['point'] must be an integer index, got {point!r}")
+    return int(arr.reshape(-1)[0])
+
+
 def validate_action(action: dict, obs: dict) -> tuple[int, np.ndarray]:
     """Return (point index, motion) or raise InvalidActionError with a message a user can act on."""
     if not isinstance(action, dict) or "point" not in action or "motion" not in action:
         raise InvalidActionError(f"action must be a dict with 'point' and 'motion', got {action!r}")
-    try:
-        idx = int(np.asarray(action["point"]).item())
-    except (TypeError, ValueError) as err:
-        raise InvalidActionError(f"action['point'] must be an integer index, got {action['point']!r}") from err
+    idx = _point_index(action["point"])
     n = obs["points"].shape[0]
     if not 0 <= idx < n:
         raise InvalidActionError(f"action['point']={idx} is outside [0, {n})")
@@ -61,7 +82,10 @@ def validate_action(action: dict, obs: dict) -> tuple[int, np.ndarray]:
             f"action['point']={idx} is not a valid object point (valid={obs['valid'][idx]:.0f}, "
             f"object_mask={obs['object_mask'][idx]:.0f}); choose among object points"
         )
-    motion = np.asarray(action["motion"], dtype=np.float64).reshape(-1)
+    raw = np.asarray(action["motion"])
+    if raw.dtype.kind not in "iuf":  # complex, bool, strings, objects: never cast silently
+        raise InvalidActionError(f"action['motion'] must be real numbers, got {action['motion']!r} ({raw.dtype})")
+    motion = raw.astype(np.float64).reshape(-1)
     if motion.shape != (3,):
         raise InvalidActionError(f"action['motion'] must have 3 entries, got shape {motion.shape}")
     if not np.all(np.isfinite(motion)):

@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hacman_drake.envs.spaces import action_space, observation_space, validate_action
+from hacman_drake.envs.spaces import action_space, check_can_step, observation_space, validate_action
 
 
 def _yaw(theta: float) -> np.ndarray:
@@ -57,10 +57,13 @@ class ToyPushEnv(gym.Env):
         self.bin_half, self.reward_scale = bin_half_size, reward_scale
         self.object_set = object_set
         self.observation_space = observation_space(self.n)
-        self.action_space = action_space(self.n)
+        # Object points fill the first n_obj slots of every observation, so the space is exact:
+        # action_space.sample() always names an object point.
+        self.action_space = action_space(self.n, self.n_obj)
         self._rng = np.random.default_rng(seed)
         self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
         self._obs: dict | None = None
+        self._episode_over = self._closed = False
 
     # ------------------------------------------------------------------ geometry
     def _sample_surface(self, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -91,6 +94,7 @@ class ToyPushEnv(gym.Env):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        check_can_step(True, False, self._closed)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
@@ -104,13 +108,15 @@ class ToyPushEnv(gym.Env):
             self.goal_rot = _yaw(self._rng.uniform(-self.goal_yaw, self.goal_yaw)) @ self.rot
             self.goal_pos = np.array([gxy[0], gxy[1], self.pos[2]])
         self.steps = 0
+        self._episode_over = False
         self._obs = self._observe()
         return self._obs, self._info(False)
 
     def _observe(self) -> dict[str, np.ndarray]:
         world_n = self._body_nrm @ self.rot.T
         visible = np.flatnonzero(world_n[:, 2] > -0.5)  # the camera never sees the bottom face
-        pick = self._rng.choice(visible, size=min(self.n_obj, len(visible)), replace=False)
+        # 4 * n_obj surface samples, at most a third of them on the bottom: always n_obj to pick
+        pick = self._rng.choice(visible, size=self.n_obj, replace=len(visible) < self.n_obj)
         self._picked = pick
         k = len(pick)
         pts = np.zeros((self.n, 3), np.float32)
@@ -136,8 +142,7 @@ class ToyPushEnv(gym.Env):
                 "object_category": "box", "object_name": "toy-box"}
 
     def step(self, action: dict):
-        if self._obs is None:
-            raise RuntimeError("call reset() before step()")
+        check_can_step(self._obs is not None, self._episode_over, self._closed)
         idx, motion = validate_action(action, self._obs)
         c, n = self._obs["points"][idx].astype(float), self._obs["normals"][idx].astype(float)
         d = self.action_scale * motion
@@ -150,7 +155,12 @@ class ToyPushEnv(gym.Env):
         terminated = bool(info["success"] or out_of_bin)
         truncated = (not terminated) and self.steps >= self.max_steps
         reward = -self.reward_scale * info["goal_distance"]
+        self._episode_over = terminated or truncated
         return self._obs, reward, terminated, truncated, info
+
+    def close(self) -> None:
+        self._closed = True
+        super().close()
 
     def _push(self, c: np.ndarray, n: np.ndarray, d: np.ndarray) -> bool:
         norm = np.linalg.norm(d)

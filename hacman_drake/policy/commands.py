@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hacman_drake.cli_args import out_dir, positive_int
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("run", help="run a policy as a Drake system in whole simulated episodes")
@@ -15,14 +17,14 @@ def add_parser(subparsers) -> None:
     src.add_argument("--policy", choices=["scripted"], help="use the scripted push instead of a checkpoint")
     p.add_argument("--object", default="cube", help="object name or object-set name")
     p.add_argument("--variant", default="single-planar", help="task variant (planar / 6D goals)")
-    p.add_argument("--episodes", type=int, default=10)
-    p.add_argument("--max-steps", type=int, default=10)
+    p.add_argument("--episodes", type=positive_int, default=10)
+    p.add_argument("--max-steps", type=positive_int, default=10)
     p.add_argument("--seed", type=int, default=0,
                    help="episode i is drawn from its own generator seeded seed + i; eval seeds its envs differently, so the episodes are not the same ones (models/checkpoints/single-planar/RUN_VS_EVAL.md)")
     p.add_argument("--device", default="auto")
     p.add_argument("--goal-source", choices=["ground_truth", "registration"], default="ground_truth",
                    help="goal flow from ground truth, or from registration to a goal cloud recorded at reset")
-    p.add_argument("--out", default="run_out", help="folder for critic-map PNGs and results")
+    p.add_argument("--out", type=out_dir, default="run_out", help="folder for critic-map PNGs and results")
     p.add_argument("--meshcat", action="store_true", help="show the scene and critic maps live in Meshcat")
     p.set_defaults(func=run_command)
 
@@ -42,6 +44,27 @@ def _policy(args):
 
 
 def run_command(args: argparse.Namespace) -> int:
+    """The episodes, with what `eval` reports in one line (bad checkpoint, variant, object set)."""
+    import sys
+
+    from hacman_drake.config_checks import ConfigError
+    from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS
+    from hacman_drake.learning.checkpoint import CheckpointError
+
+    if args.variant not in VARIANT_CONFIGS:
+        print(f"hacman-drake run: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}", file=sys.stderr)
+        return 2
+    try:
+        return _run_episodes(args)
+    except (CheckpointError, ConfigError) as err:
+        print(f"hacman-drake run: {err}", file=sys.stderr)
+        return 2
+    except KeyError as err:  # unknown object or object set
+        print(f"hacman-drake run: {err.args[0]}", file=sys.stderr)
+        return 2
+
+
+def _run_episodes(args: argparse.Namespace) -> int:
     import json
 
     from hacman_drake.task.episodes import sample_episode

@@ -8,7 +8,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from hacman_drake import MODELS_DIR
+from hacman_drake.cli_args import RUNS_DIR, out_dir, positive_int
 
 
 def add_parser(subparsers) -> None:
@@ -22,10 +22,11 @@ def add_parser(subparsers) -> None:
     who.add_argument("--policy", choices=["scripted", "random"], default=None,
                      help="scripted push policy (default), or seeded random pushes (long episodes)")
     p.add_argument("--object-set", default="single-cube")
-    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--episodes", type=positive_int, default=20)
     p.add_argument("--variant", default="single-planar")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
-    p.add_argument("--out", type=Path, default=MODELS_DIR / "crosscheck")
+    p.add_argument("--out", type=out_dir, default=RUNS_DIR / "crosscheck",
+                   help="report folder (default runs/crosscheck; the shipped one is models/crosscheck)")
     p.set_defaults(func=run)
 
 
