@@ -1,5 +1,11 @@
 """The training loop: collect with the hybrid policy, update hybrid TD3, log, evaluate, checkpoint.
 
+`Trainer.run` is the loop and nothing else; each step is a method (as SB3 splits collect_rollouts
+and train): `collect_and_update` -> `log_step` -> `evaluate_step` -> `checkpoint_step`. Faults a run
+survives: Ctrl-C (stop at the end of the step, checkpoint, return `interrupted`), a dead env worker
+(the collector restarts it; logged in env_errors.log), a failed checkpoint write (CheckpointError,
+the previous checkpoint stays the resume point; half-written folders are removed at the next start).
+
 Resume restores the learner exactly (weights, targets, optimisers, counters, replay buffer, numpy
 and torch RNG states, step/episode counters). Env episodes in flight at checkpoint time are not
 restored: envs start fresh episodes on resume (Drake env state is not serialisable).
