@@ -6,7 +6,6 @@ import argparse
 import os
 import shlex
 import sys
-from pathlib import Path
 
 from hacman_drake.cli_args import RUNS_DIR, out_dir, positive_int
 
