@@ -94,7 +94,8 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
     from hacman_drake.learning.checkpoint import load_checkpoint
 
     _, _, _, meta = load_checkpoint(out, prefer="latest")
-    rec = {"variant": meta.get("variant"), "seed": meta.get("seed"), "env_overrides": meta.get("env_overrides") or {}}
+    rec = {"variant": meta.get("variant"), "seed": meta.get("seed"), "env_overrides": meta.get("env_overrides") or {},
+           "total_steps": meta.get("total_steps"), "num_workers": meta.get("num_workers")}
     if rec["variant"] is None or rec["seed"] is None:
         return rec, f"the latest checkpoint in {out} does not record its variant and seed; cannot resume safely"
     given = {"--variant": (args.variant, rec["variant"]), "--seed": (args.seed, rec["seed"]),
@@ -129,6 +130,9 @@ def run_train(args: argparse.Namespace) -> int:
         if conflict:
             return _fail("train", conflict)
         variant, seed, env_overrides = rec["variant"], rec["seed"], rec["env_overrides"]
+        # the recorded budget and worker count unless given (checkpoints before they were recorded: the config's)
+        args.steps = args.steps or rec["total_steps"]
+        args.workers = args.workers or rec["num_workers"]
     else:
         if (out / "checkpoints" / "latest.json").exists():
             return _fail("train", f"{out} already holds a run; pass --resume or choose another --out")

@@ -216,7 +216,8 @@ class Trainer:
 
     def _meta(self, extra: dict | None = None) -> dict:
         return {"variant": self.opts.variant, "seed": self.opts.seed, "env_overrides": self.opts.env_overrides,
-                "episodes": self.episodes, **(extra or {})}
+                "total_steps": self.total_steps, "num_workers": self.num_envs, "episodes": self.episodes,
+                **(extra or {})}
 
     def save(self) -> Path:
         """A resumable checkpoint; raises CheckpointError (the previous one stays latest) on I/O failure."""

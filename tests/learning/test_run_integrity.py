@@ -205,6 +205,16 @@ def test_sigint_stops_at_a_step_with_a_checkpoint(tmp_path, tiny_cfg):
     assert tr2.env_steps == 14 and len(tr2.buffer) == len(tr.buffer)
 
 
+def test_resume_after_an_interrupt_keeps_the_recorded_budget(tmp_path, tiny_cfg):
+    factory = lambda v, n, s, o, processes: _InterruptAt(3, v, n, s, o)  # noqa: E731
+    out = tmp_path / "run"
+    assert Trainer(tiny_cfg, _opts(out, 30), collector_factory=factory).run()["env_steps"] == 6
+    # no --steps, no --workers: the run's own 30 steps on 2 envs (the config's total is 200,000)
+    assert cli.main(["train", "--out", str(out), "--resume", "--in-process", "--no-progress", "--device", "cpu"]) == 0
+    meta = json.loads((ckpt.resolve(out, prefer="latest") / "meta.json").read_text())
+    assert meta["step"] == 30 and meta["total_steps"] == 30 and meta["num_workers"] == 2
+
+
 def test_ctrl_c_in_a_terminal_checkpoints_and_exits_cleanly(tmp_path, tiny_cfg):
     """The whole process group gets SIGINT (env workers too); no traceback, rc 130, resumable."""
     save_config(tiny_cfg, tmp_path / "tiny.yaml")
