@@ -6,13 +6,15 @@ import argparse
 import shlex
 import sys
 
+from hacman_drake.cli_args import out_dir, positive_int
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("experiment", help="run methods x variants x seeds on Ray Tune; write TABLE.md/csv, curves")
     p.add_argument("grid", help="grid YAML (see scripts/grids/)")
-    p.add_argument("--out", required=True, help="experiment folder (trials, Ray state, TABLE.md); rerun to resume")
+    p.add_argument("--out", type=out_dir, required=True, help="experiment folder (trials, Ray state, TABLE.md); rerun to resume")
     p.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray on this machine's CPUs)")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    p.add_argument("--num-cpus", type=positive_int, default=None, help="CPUs of the local Ray (default: all)")
     p.add_argument("--device", choices=["cpu", "cuda"], default=None, help="default: cuda when present")
     p.add_argument("--tables-only", action="store_true", help="rewrite the tables from finished trials; run nothing")
     p.set_defaults(func=run_experiment)

@@ -156,7 +156,8 @@ def test_out_pointing_at_a_file_is_a_clear_error(tmp_path, capsys):
     f = tmp_path / "a_file"
     f.write_text("x")
     for argv in (["train", "--out", str(f)], ["eval", "--checkpoint", "x", "--out", str(f / "sub")],
-                 ["run", "--out", str(f)], ["demo", "--out", str(f)], ["crosscheck", "--out", str(f)]):
+                 ["run", "--out", str(f)], ["demo", "--out", str(f)], ["crosscheck", "--out", str(f)],
+                 ["experiment", "grid.yaml", "--out", str(f)]):
         with pytest.raises(SystemExit) as err:
             cli.main(argv)
         assert err.value.code == 2 and "is a file" in capsys.readouterr().err
