@@ -170,7 +170,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.learning.collect import make_collector
     from hacman_drake.learning.evaluate import add_subset_row, format_table, run_episodes, summarize, write_report
     from hacman_drake.learning.location_policy import HybridPolicy
-    from hacman_drake.objects.dataset import common_categories, object_set_for_split
+    from hacman_drake.objects.dataset import common_categories, object_set_for_split, object_set_members
 
     device = args.device or _default_device()
     try:
@@ -204,7 +204,8 @@ def run_eval(args: argparse.Namespace) -> int:
         collector.close()
     summary = summarize(records)
     common = common_categories(object_set)
-    if common is not None:  # the paper's Table 3 "common categories" row
+    ran_on_the_set = set(object_set_members(object_set)) >= {r["object"].split("@")[0] for r in records if "object" in r}
+    if common is not None and ran_on_the_set:  # the paper's Table 3 "common categories" row (not for the toy); names carry "@<scale>"
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set,
                     "env_overrides": overrides, "trained_steps": meta.get("step")})

@@ -62,20 +62,23 @@ def add_subset_row(summary: dict, records: list[dict], categories: set[str], lab
     rs = [r for r in records if r.get("category") in categories]
     k = sum(r["success"] for r in rs)
     summary.setdefault("rows", {})[label] = {
-        "episodes": len(rs), "successes": k, "success_rate": k / len(rs) if rs else float("nan"),
+        "episodes": len(rs), "successes": k, "success_rate": k / len(rs) if rs else None,
         "ci95": list(wilson_interval(k, len(rs))), "categories": sorted(categories),
-        "objects": len({r.get("object") for r in rs})}
+        "objects": len({str(r.get("object")).split("@")[0] for r in rs})}  # name@scale -> name
 
 
 def format_table(summary: dict) -> str:
-    lines = [f"{'category':<20} {'episodes':>8} {'success':>8}  95% CI",
-             "-" * 52]
+    rows = summary.get("rows", {})
+    w = max([20, *(len(label) for label in rows)])
+    lines = [f"{'category':<{w}} {'episodes':>8} {'success':>8}  95% CI",
+             "-" * (w + 32)]
     for c, s in summary["per_category"].items():
-        lines.append(f"{c:<20} {s['episodes']:>8d} {s['success_rate']:>8.3f}  [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}]")
+        lines.append(f"{c:<{w}} {s['episodes']:>8d} {s['success_rate']:>8.3f}  [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}]")
     lo, hi = summary["ci95"]
-    lines.append(f"{'all':<20} {summary['episodes']:>8d} {summary['success_rate']:>8.3f}  [{lo:.3f}, {hi:.3f}]")
-    for label, s in summary.get("rows", {}).items():
-        lines.append(f"{label:<20} {s['episodes']:>8d} {s['success_rate']:>8.3f}  [{s['ci95'][0]:.3f}, "
+    lines.append(f"{'all':<{w}} {summary['episodes']:>8d} {summary['success_rate']:>8.3f}  [{lo:.3f}, {hi:.3f}]")
+    for label, s in rows.items():
+        rate = "-" if s["success_rate"] is None else f"{s['success_rate']:.3f}"
+        lines.append(f"{label:<{w}} {s['episodes']:>8d} {rate:>8}  [{s['ci95'][0]:.3f}, "
                      f"{s['ci95'][1]:.3f}]  ({s['objects']} objects)")
     return "\n".join(lines)
 
