@@ -96,6 +96,20 @@ def test_eval_report_has_the_common_categories_row():
     assert "train (common categories)" in format_table(summary)
 
 
+def test_eval_all_6d_reports_the_train_split_with_its_common_categories_row(tmp_path):
+    """End to end on Drake objects (1-step episodes): the label, the objects and the Table 3 row agree."""
+    from hacman_drake.objects.dataset import common_categories, load_split
+
+    assert cli.main(["eval", "--checkpoint", str(REPO_ROOT / "models/checkpoints/single-planar"), "--variant",
+                     "all-6d", "--episodes", "3", "--max-steps", "1", "--workers", "1", "--in-process",
+                     "--device", "cpu", "--out", str(tmp_path / "ev")]) == 0
+    res = json.loads((tmp_path / "ev" / "results.json").read_text())
+    episodes = json.loads((tmp_path / "ev" / "episodes.json").read_text())
+    assert res["split"] == "train" and {e["object"].split("@")[0] for e in episodes} <= set(load_split()["train"])
+    row = res["rows"]["train (common categories)"]
+    assert row["episodes"] == sum(e["category"] in common_categories("train") for e in episodes)
+
+
 def test_resume_keeps_the_recorded_experiment_and_refuses_conflicts(tmp_path, tiny_cfg, capsys):
     assert _train(tmp_path, tiny_cfg) == 0
     out = tmp_path / "run"
