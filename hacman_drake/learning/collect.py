@@ -228,7 +228,13 @@ class ProcessCollector:
 
 
 def make_collector(variant: str, num_envs: int, seed: int, overrides: dict | None = None,
-                   processes: bool = True) -> Collector:
+                   processes: bool = True, ray_address: str | None = None) -> Collector:
+    """Worker processes (default), envs in this process, or Ray actors (`ray_address`: "local" for
+    this machine's Ray, else a cluster address)."""
+    if ray_address is not None:
+        from hacman_drake.learning.ray_collector import RayCollector
+
+        return RayCollector(variant, num_envs, seed, overrides, address=None if ray_address == "local" else ray_address)
     if processes:
         return ProcessCollector(variant, num_envs, seed, overrides)
     return InProcessCollector(variant, num_envs, seed, overrides)

@@ -47,6 +47,8 @@ def add_parser(subparsers) -> None:
     t.add_argument("--ablation", default=None, help="greedy | random-location | no-actor-map (configs.ABLATIONS)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
+    t.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="env workers as Ray actors: 'local' (this machine's Ray) or a Ray cluster address")
     t.add_argument("--max-minutes", type=positive_float, default=None,
                    help="stop with a checkpoint after this wall time")
     t.add_argument("--no-progress", action="store_true")
@@ -149,6 +151,7 @@ def run_train(args: argparse.Namespace) -> int:
         return _fail("train", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     opts = RunOptions(variant=variant, out_dir=out, seed=seed, device=device, total_steps=args.steps,
                       num_workers=args.workers, env_overrides=env_overrides, processes=not args.in_process,
+                      ray_address=args.ray,
                       max_minutes=args.max_minutes, progress=not args.no_progress)
     try:
         summary = Trainer(cfg, opts, resume=args.resume).run()

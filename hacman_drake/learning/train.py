@@ -56,6 +56,7 @@ class RunOptions:
     num_workers: int | None = None
     env_overrides: dict[str, Any] = field(default_factory=dict)
     processes: bool = True  # worker processes (False: envs in this process)
+    ray_address: str | None = None  # env workers as Ray actors: "local" or a cluster address
     max_minutes: float | None = None  # stop (with a checkpoint) after this wall time
     progress: bool = True
     tensorboard: bool = True
@@ -189,6 +190,10 @@ class Trainer:
             self.out.mkdir(parents=True, exist_ok=True)
             save_config(cfg, self.out / "config.yaml")
 
+    def _ray_kwargs(self) -> dict:
+        """Only a Ray run passes `ray_address`, so custom collector factories keep their signature."""
+        return {} if self.opts.ray_address is None else {"ray_address": self.opts.ray_address}
+
     def _new_buffer(self, n_pts: int) -> ReplayBuffer:
         return ReplayBuffer(self.cfg.train.buffer_size, n_pts, fps_sizes=fps_sizes(n_pts, self.cfg.network.backbone))
 
@@ -263,7 +268,8 @@ class Trainer:
         self.timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0}
         self.last_log_t, self.last_log_step, self.updates_since_log = time.time(), self.env_steps, 0
         collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
-                                           self.opts.env_overrides, processes=self.opts.processes)
+                                           self.opts.env_overrides, processes=self.opts.processes,
+                                           **self._ray_kwargs())
         bar = None
         if self.opts.progress:
             from tqdm import tqdm
@@ -423,7 +429,7 @@ class Trainer:
         if getattr(self, "_eval_collector", None) is None:
             self._eval_collector = self.collector_factory(
                 self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.opts.env_overrides,
-                processes=self.opts.processes)
+                processes=self.opts.processes, **self._ray_kwargs())
         eval_rng = np.random.default_rng(self.opts.seed + self.env_steps)
         try:
             summary = summarize(run_episodes(self.policy, self._eval_collector, self.cfg.obs, episodes, eval_rng))

@@ -38,3 +38,22 @@ def test_ray_collector_steps_like_the_in_process_one_and_survives_a_dead_worker(
         ref_col.close()
     finally:
         ray.shutdown()
+
+
+@pytest.mark.slow
+def test_train_collects_through_ray_actors(tmp_path):
+    import json
+
+    import ray
+
+    from hacman_drake.cli import main
+
+    try:
+        rc = main(["train", "--variant", "toy-planar", "--steps", "60", "--workers", "2", "--out", str(tmp_path / "run"),
+                   "--ray", "local", "--config", "cpu-small", "--set", "algo.initial_steps=20",
+                   "--set", "train.checkpoint_every=30", "--set", "train.eval_every=1000", "--no-progress"])
+    finally:
+        ray.shutdown()
+    assert rc == 0
+    latest = json.loads((tmp_path / "run" / "checkpoints" / "latest.json").read_text())
+    assert latest["step"] >= 60
