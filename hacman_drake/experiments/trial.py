@@ -50,7 +50,9 @@ def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu") -> d
     if grid.in_process:
         train.append("--in-process")
     if (run / "checkpoints" / "latest.json").exists():
-        train = ["train", "--out", str(run), "--resume", "--no-progress"] + (["--in-process"] if grid.in_process else [])
+        # resume keeps the recorded method, variant, seed and env options; the budget is the grid's
+        train = ["train", "--out", str(run), "--resume", "--steps", str(grid.steps), "--no-progress"]
+        train += ["--in-process"] if grid.in_process else []
     _cli(train)
     final = resolve(run, prefer="latest")  # the weights at the budget, not the best seen on the way
     evals = {}
