@@ -1,23 +1,40 @@
-"""Hybrid TD3 update throughput at batch 64, split into sampling ops, network and optimiser.
+"""Hybrid TD3 update throughput at batch 64, as a fraction of this machine's measured matmul peak.
 
 One "update" is what the learner does per critic step: a critic step (target actor + target
 critic on s', critic on s, backward) plus, every `policy_delay`-th step, an actor step and the
-target update; the figures are averaged over a multiple of policy_delay so the actor share is exact.
+target update; figures are averaged over a multiple of policy_delay so the actor share is exact.
+
+Per config it prints: updates/s, the split into sampling (replay batch -> tensors + the xyz-only
+sampling plan) and network (forward, backward, optimiser), the FLOPs of one update counted
+analytically per layer (torch's FlopCounterMode over the matmuls of one actor period, without
+the checkpoint recompute), the fraction of the fp32/bf16 matmul peak measured in the same run
+(the config's precision decides which), and the replay memory per transition.
+The default CPU config (`cpu`) is always in the table, at the same points as the others.
+
 Usage: python scripts/bench_learner.py [--configs cpu-small paper] [--points 400 400] [--threads 2]
+       [--device cuda] [--set network.precision=fp32] [--layers]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
+from collections import defaultdict
 
 import numpy as np
 import torch
+from torch.utils.flop_counter import FlopCounterMode
 
+from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.pointnet2 import fps_indices
+from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
+from hacman_drake.learning.replay_buffer import ReplayBuffer
+from hacman_drake.learning.runtime import tune_allocator
 from hacman_drake.learning.train import batch_to_tensors
+
+DEFAULT_CPU = "cpu"
 
 
 def fake_obs(rng, b: int, n_obj: int, n_bg: int) -> dict:
@@ -33,19 +50,73 @@ def fake_obs(rng, b: int, n_obj: int, n_bg: int) -> dict:
     return {"points": pts, "flow": flow, "object_mask": mask, "valid": np.ones((b, n), np.float32)}
 
 
-def bench(name: str, n_obj: int, n_bg: int, device: str, repeats: int, cache_fps: bool) -> dict:
-    cfg = apply_overrides(named_config(name), [f"obs.num_object_points={n_obj}", f"obs.num_background_points={n_bg}"])
+def sync(dev: torch.device) -> None:
+    if dev.type == "cuda":
+        torch.cuda.synchronize()
+
+
+def matmul_peak(dtype: torch.dtype, dev: torch.device, m: int = 4096, k: int = 1024, n: int = 1024,
+                seconds: float = 1.0) -> float:
+    """Best GFLOP/s of an (m,k)@(k,n) matmul over ~`seconds` (the machine's practical peak)."""
+    a = torch.randn(m, k, device=dev).to(dtype)
+    b = torch.randn(k, n, device=dev).to(dtype)
+    a @ b
+    best, t_end = float("inf"), time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        sync(dev)
+        t = time.perf_counter()
+        a @ b
+        sync(dev)
+        best = min(best, time.perf_counter() - t)
+    return 2.0 * m * k * n / best / 1e9
+
+
+def make_cfg(name: str, n_obj: int, n_bg: int, overrides: list[str]):
+    return apply_overrides(named_config(name), [f"obs.num_object_points={n_obj}",
+                                                f"obs.num_background_points={n_bg}", *overrides])
+
+
+def make_raw(cfg, n_obj: int, n_bg: int) -> dict:
     rng = np.random.default_rng(0)
     b = cfg.algo.batch_size
     raw = {"obs": fake_obs(rng, b, n_obj, n_bg), "next_obs": fake_obs(rng, b, n_obj, n_bg),
            "point": rng.integers(0, n_obj, b), "motion": rng.uniform(-1, 1, (b, 3)).astype(np.float32),
            "reward": -rng.random(b).astype(np.float32), "terminated": np.zeros(b, bool)}
-    if cache_fps:  # as in training: FPS indices are computed once when the observation is collected
-        for k in ("obs", "next_obs"):
-            i1, i2 = fps_indices(torch.as_tensor(raw[k]["points"]), torch.as_tensor(raw[k]["valid"]) > 0.5,
-                                 cfg.network.backbone)
-            raw[k]["fps1"], raw[k]["fps2"] = i1.numpy(), i2.numpy()
-    dev = torch.device(device)
+    for k in ("obs", "next_obs"):  # as in training: FPS is computed once, when the obs enters the buffer
+        i1, i2 = fps_indices(torch.as_tensor(raw[k]["points"]), torch.as_tensor(raw[k]["valid"]) > 0.5,
+                             cfg.network.backbone)
+        raw[k]["fps1"], raw[k]["fps2"] = i1.numpy(), i2.numpy()
+    return raw
+
+
+def count_flops(agent: HybridTD3, batch, by_layer: bool) -> tuple[float, dict[str, float]]:
+    """Matmul FLOPs of one update (mean over one actor period), per top-level layer block."""
+    sas = [m for net in (agent.actor, agent.critic, agent.actor_target, agent.critic_target)
+           for m in net.modules() if isinstance(m, SetAbstraction)]
+    saved = [m.chunk_rows for m in sas]
+    for m in sas:
+        m.chunk_rows = 0  # count the model's FLOPs, not the checkpoint recompute
+    period = agent.cfg.algo.policy_delay
+    with FlopCounterMode(display=False, depth=None) as fc:
+        for _ in range(period):
+            agent.update(batch)
+    for m, r in zip(sas, saved):
+        m.chunk_rows = r
+    blocks: dict[str, float] = defaultdict(float)
+    for mod, ops in fc.get_flop_counts().items():
+        parts = mod.split(".")
+        # leaf blocks: e.g. HybridTD3's critic.backbone.sa1 -> "sa1", critic.q1 -> "heads"
+        if len(parts) >= 2 and parts[-1] in ("sa1", "sa2", "sa3", "fp1", "fp2", "fp3") and parts[-2] == "backbone":
+            blocks[parts[-1]] += sum(ops.values()) / period
+        elif len(parts) >= 1 and parts[-1] in ("q1", "q2", "head"):
+            blocks["heads"] += sum(ops.values()) / period
+    return fc.get_total_flops() / period, dict(blocks)
+
+
+def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, overrides: list[str],
+          peaks: dict[str, float], by_layer: bool) -> dict:
+    cfg = make_cfg(name, n_obj, n_bg, overrides)
+    raw = make_raw(cfg, n_obj, n_bg)
     agent = HybridTD3(cfg, dev)
     opt_time = [0.0]
 
@@ -61,7 +132,8 @@ def bench(name: str, n_obj: int, n_bg: int, device: str, repeats: int, cache_fps
 
     agent.actor_opt.step = timed(agent.actor_opt.step)
     agent.critic_opt.step = timed(agent.critic_opt.step)
-    agent.update(batch_to_tensors(raw, cfg, dev))  # warm-up
+    warm = batch_to_tensors(raw, cfg, dev)
+    flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up
     n = repeats * cfg.algo.policy_delay
     t_plan = t_upd = 0.0
     opt_time[0] = 0.0
@@ -76,45 +148,69 @@ def bench(name: str, n_obj: int, n_bg: int, device: str, repeats: int, cache_fps
         sync(dev)
         t_upd += time.perf_counter() - t
     per = (t_plan + t_upd) / n
-    return {"config": name, "points": f"{n_obj}+{n_bg}", "device": device, "fps_cached": cache_fps,
+    n_pts = n_obj + n_bg
+    buf = ReplayBuffer(16, n_pts, fps_sizes=fps_sizes(n_pts, cfg.network.backbone))
+    bpt = buf.bytes_per_transition(mean_episode_length=10)
+    prec = cfg.network.precision
+    return {"config": name, "points": f"{n_obj}+{n_bg}", "device": dev.type, "precision": prec,
             "updates_per_s": 1.0 / per, "s_per_update": per, "sampling_s": t_plan / n,
-            "network_s": (t_upd - opt_time[0]) / n, "optimiser_s": opt_time[0] / n}
+            "network_s": t_upd / n, "optimiser_s": opt_time[0] / n, "gflop": flops / 1e9,
+            "peak_frac": flops / (t_upd / n) / 1e9 / peaks[prec], "blocks": blocks,
+            "replay_bytes": bpt, "replay_gb_200k": bpt * 200_000 / 1e9,
+            "replay_alloc_gb_200k": ReplayBuffer.allocated_bytes_for(200_000, n_pts, buf.fps_sizes) / 1e9}
 
 
-def sync(dev: torch.device) -> None:
-    if dev.type == "cuda":
-        torch.cuda.synchronize()
+def load() -> str:
+    return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--configs", nargs="+", default=["cpu-small", "paper"])
+    ap.add_argument("--configs", nargs="+", default=["cpu-small", DEFAULT_CPU, "paper"])
     ap.add_argument("--points", nargs=2, type=int, default=[400, 400], metavar=("OBJ", "BG"))
     ap.add_argument("--native", action="store_true", help="also bench each config at its own point count")
     ap.add_argument("--threads", type=int, default=torch.get_num_threads())
     ap.add_argument("--repeats", type=int, default=2, help="x policy_delay updates per measurement")
-    ap.add_argument("--fps", choices=["cache", "live", "both"], default="both",
-                    help="FPS indices cached with the observation (as in training) or recomputed per batch")
-    ap.add_argument("--devices", nargs="+", default=["cpu"] + (["cuda"] if torch.cuda.is_available() else []))
+    ap.add_argument("--device", dest="devices", action="append", default=None,
+                    help="cpu or cuda (repeatable; default: cpu, and cuda when present)")
+    ap.add_argument("--set", action="append", default=[], help="config override for every config")
+    ap.add_argument("--layers", action="store_true", help="print the FLOP split per layer block")
+    ap.add_argument("--no-tune", action="store_true", help="leave glibc malloc at its defaults")
     args = ap.parse_args()
+    if not args.no_tune:
+        tune_allocator()
     torch.set_num_threads(args.threads)
-    print(f"torch {torch.__version__}, {args.threads} CPU threads, batch 64")
-    print(f"{'config':<10} {'points':>8} {'dev':>4} {'fps':>6} {'upd/s':>8} {'s/upd':>8} {'sampling':>9} "
-          f"{'network':>8} {'optim':>7}")
-    runs = []
-    for dev in args.devices:
-        for name in args.configs:
-            runs.append((name, *args.points, dev))
+    neighbours_cpu.set_threads(args.threads)
+    devices = args.devices or (["cpu"] + (["cuda"] if torch.cuda.is_available() else []))
+    configs = list(dict.fromkeys(args.configs + [DEFAULT_CPU]))
+    print(f"torch {torch.__version__}, {args.threads} CPU threads, batch 64, {load()}")
+    for dev_name in devices:
+        dev = torch.device(dev_name)
+        peaks = {"fp32": matmul_peak(torch.float32, dev), "bf16": matmul_peak(torch.bfloat16, dev)}
+        print(f"[{dev_name}] matmul peak 4096x1024x1024: fp32 {peaks['fp32']:.0f} GFLOP/s, "
+              f"bf16 {peaks['bf16']:.0f} GFLOP/s ({load()})")
+        print(f"{'config':<10} {'points':>8} {'prec':>5} {'upd/s':>7} {'s/upd':>7} {'sampl':>6} {'netw':>6} "
+              f"{'optim':>6} {'GFLOP':>7} {'%peak':>6} {'B/trans':>8} {'GB@200k':>8}")
+        runs = []
+        for name in configs:
+            runs.append((name, *args.points))
             if args.native:
                 c = named_config(name).obs
                 if (c.num_object_points, c.num_background_points) != tuple(args.points):
-                    runs.append((name, c.num_object_points, c.num_background_points, dev))
-    for name, no, nb, dev in runs:
-        for cached in {"cache": (True,), "live": (False,), "both": (True, False)}[args.fps]:
-            r = bench(name, no, nb, dev, args.repeats if name != "paper" or dev != "cpu" else 1, cached)
-            print(f"{r['config']:<10} {r['points']:>8} {dev:>4} {'cache' if cached else 'live':>6} "
-                  f"{r['updates_per_s']:>8.2f} {r['s_per_update']:>8.3f} {r['sampling_s']:>9.3f} "
-                  f"{r['network_s']:>8.3f} {r['optimiser_s']:>7.3f}", flush=True)
+                    runs.append((name, c.num_object_points, c.num_background_points))
+        for name, no, nb in runs:
+            reps = 1 if name == "paper" and dev.type == "cpu" else args.repeats
+            r = bench(name, no, nb, dev, reps, args.set, peaks, args.layers)
+            print(f"{r['config']:<10} {r['points']:>8} {r['precision']:>5} {r['updates_per_s']:>7.2f} "
+                  f"{r['s_per_update']:>7.3f} {r['sampling_s']:>6.3f} {r['network_s']:>6.3f} {r['optimiser_s']:>6.3f} "
+                  f"{r['gflop']:>7.1f} {100 * r['peak_frac']:>5.1f}% {r['replay_bytes']:>8.0f} "
+                  f"{r['replay_alloc_gb_200k']:>8.2f}", flush=True)
+            if args.layers:
+                tot = sum(r["blocks"].values()) or 1.0
+                print("    GFLOP by layer: " + ", ".join(f"{k} {v / 1e9:.1f} ({100 * v / tot:.0f}%)"
+                                                         for k, v in sorted(r["blocks"].items())))
+    print(f"done ({load()}); GB@200k = replay arrays allocated for 200k transitions "
+          f"(B/trans counts 1.1 observations per transition: 10-step episodes)")
 
 
 if __name__ == "__main__":

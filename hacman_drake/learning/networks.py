@@ -11,6 +11,11 @@ from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_pl
 IN_FEATURES = 4  # object mask + goal flow xyz (xyz itself enters through the SA layers)
 
 
+def autocast(device: torch.device, precision: str):
+    """bf16 autocast over a network pass when the config asks for it (outputs are cast back to fp32)."""
+    return torch.autocast(device_type=device.type, dtype=torch.bfloat16, enabled=precision == "bf16")
+
+
 def point_features(flow_bn3: torch.Tensor, object_mask_bn: torch.Tensor, valid_bn: torch.Tensor,
                    scale_b: torch.Tensor) -> torch.Tensor:
     """[object mask, flow] per point; flow scaled like the positions so geometry stays consistent."""
@@ -28,12 +33,14 @@ class ActorMap(nn.Module):
         self.per_point = cfg.actor_map
         in_dim = self.backbone.out_dim if self.per_point else self.backbone.global_dim
         self.head = mlp([in_dim] + cfg.actor_mlp + [3], last_act=False)
+        self.precision = cfg.precision
 
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
-        f_bnc, g_bc = self.backbone(x_bnc, plan)
-        if self.per_point:
-            return torch.tanh(self.head(f_bnc))
-        return torch.tanh(self.head(g_bc)).unsqueeze(1).expand(-1, f_bnc.shape[1], -1)
+        with autocast(x_bnc.device, self.precision):
+            f_bnc, g_bc = self.backbone(x_bnc, plan)
+            if self.per_point:
+                return torch.tanh(self.head(f_bnc).float())
+            return torch.tanh(self.head(g_bc).float()).unsqueeze(1).expand(-1, f_bnc.shape[1], -1)
 
 
 class CriticMap(nn.Module):
@@ -45,16 +52,21 @@ class CriticMap(nn.Module):
         d = self.backbone.out_dim + 3
         self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
         self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+        self.precision = cfg.precision
 
     def features(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
-        return self.backbone(x_bnc, plan)[0]
+        """Per-point features (in bf16 under bf16 precision: they only feed the Q heads)."""
+        with autocast(x_bnc.device, self.precision):
+            return self.backbone(x_bnc, plan)[0]
 
     def q(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        h = torch.cat([f_bnc, a_bn3], dim=-1)
-        return self.q1(h).squeeze(-1), self.q2(h).squeeze(-1)
+        with autocast(f_bnc.device, self.precision):
+            h = torch.cat([f_bnc, a_bn3.to(f_bnc.dtype)], dim=-1)
+            return self.q1(h).squeeze(-1).float(), self.q2(h).squeeze(-1).float()
 
     def q1_only(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> torch.Tensor:
-        return self.q1(torch.cat([f_bnc, a_bn3], dim=-1)).squeeze(-1)
+        with autocast(f_bnc.device, self.precision):
+            return self.q1(torch.cat([f_bnc, a_bn3.to(f_bnc.dtype)], dim=-1)).squeeze(-1).float()
 
 
 class ObsBatch:

@@ -12,21 +12,45 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import nn
+from torch.utils.checkpoint import checkpoint
 
+from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import BackboneConfig
 
 
 # ----------------------------------------------------------------------------- sampling operators
+# On CPU the three searches run as numba loops (neighbours_cpu); elsewhere (CUDA) as the dense
+# torch versions below, which return the same indices. Both are tested against each other.
+def _use_cpu_kernels(t: torch.Tensor) -> bool:
+    return t.device.type == "cpu" and neighbours_cpu.AVAILABLE
+
+
+def _np(t: torch.Tensor) -> np.ndarray:
+    return t.detach().contiguous().numpy()
+
+
 def farthest_point_sample(pos_bn3: torch.Tensor, valid_bn: torch.Tensor, m: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Indices (B, m) of m farthest points among valid ones, starting at the first valid point.
 
     When a sample has fewer than m valid points the surplus centroids repeat chosen points and are
     marked invalid in the returned mask (B, m), so they never count twice downstream.
     """
-    b, n, _ = pos_bn3.shape
     valid_bn = valid_bn.bool()
+    if _use_cpu_kernels(pos_bn3):
+        idx_bm = torch.from_numpy(neighbours_cpu.farthest_point_sample(_np(pos_bn3.float()), _np(valid_bn), m))
+    else:
+        idx_bm = _fps_dense(pos_bn3, valid_bn, m)
+    n_valid_b = valid_bn.sum(1)
+    valid_bm = torch.arange(m, device=pos_bn3.device).unsqueeze(0) < n_valid_b.unsqueeze(1)
+    return idx_bm, valid_bm
+
+
+def _fps_dense(pos_bn3: torch.Tensor, valid_bn: torch.Tensor, m: int) -> torch.Tensor:
+    """Batched torch FPS: one vectorised step per centroid (a GPU runs each step in microseconds)."""
+    b, n, _ = pos_bn3.shape
     idx_bm = torch.zeros(b, m, dtype=torch.long, device=pos_bn3.device)
     dist_bn = torch.full((b, n), float("inf"), device=pos_bn3.device, dtype=pos_bn3.dtype)
     dist_bn = dist_bn.masked_fill(~valid_bn, -1.0)
@@ -37,9 +61,12 @@ def farthest_point_sample(pos_bn3: torch.Tensor, valid_bn: torch.Tensor, m: int)
         d_bn = (pos_bn3 - pos_bn3[rows, far_b].unsqueeze(1)).square().sum(-1)
         dist_bn = torch.minimum(dist_bn, d_bn).masked_fill(~valid_bn, -1.0)
         far_b = dist_bn.argmax(dim=1)
-    n_valid_b = valid_bn.sum(1)
-    valid_bm = torch.arange(m, device=pos_bn3.device).unsqueeze(0) < n_valid_b.unsqueeze(1)
-    return idx_bm, valid_bm
+    return idx_bm
+
+
+def _sq_dist(a_bm3: torch.Tensor, b_bn3: torch.Tensor) -> torch.Tensor:
+    """(B, m, n) squared distances summed as dx^2 + dy^2 + dz^2 (the CPU kernels' exact order)."""
+    return (a_bm3.unsqueeze(2) - b_bn3.unsqueeze(1)).square().sum(-1)
 
 
 def ball_query(
@@ -49,20 +76,22 @@ def ball_query(
 
     Returns idx (B, m, k) and mask (B, m, k); masked-out slots point at the first neighbour.
     """
-    b, m, _ = center_bm3.shape
     n = pos_bn3.shape[1]
     k = min(k, n)
-    # membership only needs d2 <= r^2, so the matmul form |c|^2 + |p|^2 - 2 c.p is good enough here
-    d2_bmn = torch.baddbmm((pos_bn3 * pos_bn3).sum(-1).unsqueeze(1), center_bm3, pos_bn3.transpose(1, 2), alpha=-2.0)
-    d2_bmn = d2_bmn + (center_bm3 * center_bm3).sum(-1, keepdim=True)
-    inside_bmn = (d2_bmn <= radius * radius) & valid_bn.bool().unsqueeze(1)
-    # 1-based rank of each inside point in index order; write the first k into their slots
-    rank_bmn = inside_bmn.to(torch.int32).cumsum(-1, dtype=torch.int32)
-    bi, mi, ni = (inside_bmn & (rank_bmn <= k)).nonzero(as_tuple=True)
-    idx_bmk = torch.zeros(b, m, k, dtype=torch.long, device=pos_bn3.device)
-    idx_bmk[bi, mi, (rank_bmn[bi, mi, ni] - 1).long()] = ni
-    mask_bmk = torch.arange(k, device=pos_bn3.device) < rank_bmn[..., -1:]
-    return torch.where(mask_bmk, idx_bmk, idx_bmk[..., :1]), mask_bmk
+    if _use_cpu_kernels(pos_bn3):
+        idx, cnt = neighbours_cpu.ball_query(_np(pos_bn3), _np(valid_bn.bool()), _np(center_bm3), radius, k)
+        idx_bmk, cnt_bm = torch.from_numpy(idx), torch.from_numpy(cnt)
+    else:
+        # sort key: inside points by index, then outside ones; the k smallest keys are the answer
+        inside_bmn = (_sq_dist(center_bm3, pos_bn3) <= radius * radius) & valid_bn.bool().unsqueeze(1)
+        ar = torch.arange(n, device=pos_bn3.device, dtype=torch.int32)
+        key_bmn = torch.where(inside_bmn, ar, ar + n)
+        key_bmk = torch.topk(key_bmn, k, dim=-1, largest=False, sorted=True).values
+        cnt_bm = inside_bmn.sum(-1)
+        idx_bmk = torch.where(key_bmk < n, key_bmk, key_bmk[..., :1] % n).long()
+    mask_bmk = torch.arange(k, device=pos_bn3.device) < cnt_bm.unsqueeze(-1)
+    idx_bmk = torch.where(mask_bmk, idx_bmk, idx_bmk[..., :1])
+    return idx_bmk.to(pos_bn3.device), mask_bmk
 
 
 def knn_weights(
@@ -73,8 +102,10 @@ def knn_weights(
     Returns idx (B, n, k) and weights (B, n, k) summing to 1 (as PyG's knn_interpolate).
     """
     k = min(k, src_bm3.shape[1])
-    d2_bnm = torch.cdist(dst_bn3, src_bm3, compute_mode="donot_use_mm_for_euclid_dist").square()
-    d2_bnm = d2_bnm.masked_fill(~src_valid_bm.bool().unsqueeze(1), float("inf"))
+    if _use_cpu_kernels(src_bm3):
+        idx, w = neighbours_cpu.knn_weights(_np(src_bm3), _np(src_valid_bm.bool()), _np(dst_bn3), k)
+        return torch.from_numpy(idx), torch.from_numpy(w)
+    d2_bnm = _sq_dist(dst_bn3, src_bm3).masked_fill(~src_valid_bm.bool().unsqueeze(1), float("inf"))
     d2_bnk, idx_bnk = torch.topk(d2_bnm, k, dim=-1, largest=False, sorted=True)
     w_bnk = 1.0 / d2_bnk.clamp_min(1e-16)
     w_bnk = torch.where(torch.isfinite(d2_bnk), w_bnk, torch.zeros_like(w_bnk))
@@ -175,12 +206,16 @@ def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneCo
 
 # ----------------------------------------------------------------------------- modules
 def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
-    """Linear+ReLU stack (no batch norm: padded points would pollute the statistics)."""
+    """Linear+ReLU stack (no batch norm: padded points would pollute the statistics).
+
+    ReLUs are in place: a Linear's backward needs its input, not its output, so nothing is lost,
+    and the largest activations (one row per centre-neighbour pair) are not allocated twice.
+    """
     layers: list[nn.Module] = []
     for i in range(len(channels) - 1):
         layers.append(nn.Linear(channels[i], channels[i + 1]))
         if i < len(channels) - 2 or last_act:
-            layers.append(nn.ReLU())
+            layers.append(nn.ReLU(inplace=True))
     return nn.Sequential(*layers)
 
 
@@ -189,19 +224,41 @@ class SetAbstraction(nn.Module):
 
     The first layer is linear, so W[x_j, p_j - p_c] = (W_x x_j + W_p p_j) - W_p p_c: it is applied
     once per point and per centre and then gathered, instead of once per (centre, neighbour) pair.
+
+    The pair MLP has one row per (centre, neighbour): at the paper's sizes 655k rows, ~0.3 GB per
+    layer, so a pass was bound by memory traffic and page faults. On CPU it runs in chunks of
+    about `chunk_rows` rows that stay in cache; under autograd each chunk is checkpointed (its
+    activations are recomputed in backward instead of stored), which costs one extra chunk
+    forward and keeps the working set small. chunk_rows=0 computes everything at once (the
+    default on CUDA, where memory bandwidth is not the limit).
     """
 
-    def __init__(self, in_ch: int, channels: list[int]):
+    def __init__(self, in_ch: int, channels: list[int], chunk_rows: int | None = None):
         super().__init__()
         self.lin_x = nn.Linear(in_ch, channels[0])
         self.lin_p = nn.Linear(3, channels[0], bias=False)
         self.rest = mlp(channels)
+        self.chunk_rows = chunk_rows  # None: 16384 on CPU, unchunked elsewhere
+
+    def _pairs(self, h_bnc: torch.Tensor, hc_bmc: torch.Tensor, nbr_bmk: torch.Tensor) -> torch.Tensor:
+        h_bmkc = gather_points(h_bnc, nbr_bmk) - hc_bmc.unsqueeze(2)
+        # masked neighbour slots repeat the first (always inside) neighbour, so a plain max is exact
+        return self.rest(h_bmkc.relu_()).amax(dim=2)
 
     def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk):
         h_bnc = self.lin_x(x_bnc) + self.lin_p(pos_bn3)
-        h_bmkc = gather_points(h_bnc, nbr_bmk) - self.lin_p(center_bm3).unsqueeze(2)
-        # masked neighbour slots repeat the first (always inside) neighbour, so a plain max is exact
-        return self.rest(torch.relu(h_bmkc)).amax(dim=2)
+        hc_bmc = self.lin_p(center_bm3)
+        b, m, k = nbr_bmk.shape
+        rows = self.chunk_rows if self.chunk_rows is not None else (int(__import__("os").environ.get("SA_CHUNK", 16384)) if x_bnc.device.type == "cpu" else 0)
+        step = max(1, rows // max(1, b * k)) if rows > 0 else m
+        if step >= m:
+            return self._pairs(h_bnc, hc_bmc, nbr_bmk)
+        recompute = torch.is_grad_enabled() and (h_bnc.requires_grad or hc_bmc.requires_grad)
+        outs = []
+        for s in range(0, m, step):
+            args = (h_bnc, hc_bmc[:, s:s + step], nbr_bmk[:, s:s + step])
+            outs.append(checkpoint(self._pairs, *args, use_reentrant=False) if recompute else self._pairs(*args))
+        return torch.cat(outs, dim=1)
 
 
 class GlobalSetAbstraction(nn.Module):

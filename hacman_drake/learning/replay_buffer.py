@@ -1,58 +1,194 @@
-"""Compact replay buffer for point-cloud transitions.
+"""Compact replay buffer for point-cloud transitions (under 5 kB per transition at 800 points).
 
-Observations are stored once in an observation ring (float16 xyz/flow, bit-packed masks) and
-transitions refer to them by slot: a transition's next observation is the next transition's
-observation in the same env stream, so it is not stored twice (one extra slot per episode end).
-Each slot carries a generation counter, so a transition whose slot was overwritten is never sampled.
+Observations are stored once, in an observation ring, and transitions refer to them by slot: a
+transition's next observation is the next transition's observation in the same env stream, so
+it is not stored twice (one extra slot per episode end). Each slot carries a generation
+counter, so a transition whose slot was overwritten is never sampled.
+
+One observation slot holds:
+  * xyz as one uint32 per point (11/11/10 bits) inside a per-observation box, one box for the
+    object points and one for the rest: ~0.03 mm steps on a 10 cm object, ~0.3 mm on a 60 cm
+    bin (float16, the former storage, has 0.24 mm steps at 0.3-0.5 m);
+  * the goal flow as the 3x4 affine map it is: every flow source here (ground truth,
+    registration, the toy) is a rigid motion of the object points, f_i = T p_i - p_i, zero
+    elsewhere. The map is fitted on insertion and checked against the given flow; `flow="dense"`
+    stores float16 per point instead for flows that are not rigid;
+  * object and valid masks as bits;
+  * the sampling plan's xyz-only sequential part, the two FPS levels, as uint16/uint8 indices,
+    computed here once, on the stored (decoded) points, when the observation enters.
+`add_obs` writes the decoded points/flow and the plan back into the observation, so the policy
+acts on exactly what the learner will replay. Arrays come from anonymous mmaps: only the pages
+that are filled cost memory, whatever the malloc settings.
 """
 
 from __future__ import annotations
+
+import mmap
+from math import prod
 
 import numpy as np
 
 from hacman_drake.learning.observations import LEARNER_KEYS
 
+FORMAT = 2
+_BITS = (11, 11, 10)
+_SHIFT = (0, 11, 22)
+_LEVELS = np.array([(1 << b) - 1 for b in _BITS], np.float32)
+
+
+def _zeros(shape: tuple[int, ...], dtype) -> np.ndarray:
+    """Zeroed array backed by its own anonymous mmap (pages are committed when first written)."""
+    dtype = np.dtype(dtype)
+    count = prod(shape)
+    if count == 0:
+        return np.zeros(shape, dtype)
+    return np.frombuffer(mmap.mmap(-1, count * dtype.itemsize), dtype=dtype, count=count).reshape(shape)
+
+
+def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    m1, m2 = fps_sizes
+    lay = {"xyz": ((n,), np.uint32), "box": ((2, 2, 3), np.float32),  # [object|rest][lo|span][xyz]
+           "mask_bits": (((n + 7) // 8,), np.uint8), "valid_bits": (((n + 7) // 8,), np.uint8),
+           "fps1": ((m1,), np.uint16), "fps2": ((m2,), np.uint8 if m1 <= 256 else np.uint16),
+           "slot_gen": ((), np.uint32)}
+    lay["flow_map" if flow == "rigid" else "flow16"] = ((4, 3) if flow == "rigid" else (n, 3),
+                                                        np.float32 if flow == "rigid" else np.float16)
+    return lay
+
+
+def _transition_layout(n: int) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    return {"t_slot": ((2,), np.int32), "t_gen": ((2,), np.uint32),
+            "point": ((), np.int16 if n < 2 ** 15 else np.int32), "motion": ((3,), np.float32),
+            "reward": ((), np.float32), "terminated": ((), np.bool_)}
+
+
+def _row_bytes(layout: dict) -> int:
+    return sum(prod(shape) * np.dtype(dt).itemsize for shape, dt in layout.values())
+
+
+# ----------------------------------------------------------------------------- codecs
+def encode_points(points: np.ndarray, obj: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(xyz uint32 (n,), box (2,2,3)) for one observation's points."""
+    pts = np.asarray(points, np.float64)
+    box = np.zeros((2, 2, 3), np.float32)
+    q = np.zeros((len(pts), 3), np.uint32)
+    for g, sel in enumerate((valid & obj, valid & ~obj)):
+        if not sel.any():
+            continue
+        lo = pts[sel].min(0)
+        span = np.maximum(pts[sel].max(0) - lo, 1e-9)
+        box[g] = (lo, span)
+        lo32, span32 = box[g, 0].astype(np.float64), box[g, 1].astype(np.float64)
+        u = np.clip(np.rint((pts[sel] - lo32) / span32 * _LEVELS), 0, _LEVELS)
+        q[sel] = u.astype(np.uint32)
+    xyz = q[:, 0] | (q[:, 1] << _SHIFT[1]) | (q[:, 2] << _SHIFT[2])
+    return xyz.astype(np.uint32), box
+
+
+def decode_points(xyz: np.ndarray, box: np.ndarray, obj: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Points (..., n, 3) float32 from packed xyz (..., n) and boxes (..., 2, 2, 3); zeros where invalid."""
+    q = np.stack([(xyz >> s) & ((1 << b) - 1) for s, b in zip(_SHIFT, _BITS)], axis=-1).astype(np.float32)
+    grp = np.where(obj, 0, 1)[..., None]  # (..., n, 1)
+    lo = np.take_along_axis(box[..., :, 0, :], np.broadcast_to(grp, grp.shape[:-1] + (3,)), axis=-2)
+    span = np.take_along_axis(box[..., :, 1, :], np.broadcast_to(grp, grp.shape[:-1] + (3,)), axis=-2)
+    return ((lo + q / _LEVELS * span) * valid[..., None]).astype(np.float32)
+
+
+def fit_flow_map(points: np.ndarray, flow: np.ndarray, obj: np.ndarray) -> np.ndarray:
+    """The affine map A (4,3) with [p, 1] A = p + f on the object points (least squares)."""
+    sel = obj
+    a = np.zeros((4, 3))
+    a[:3] = np.eye(3)
+    if sel.any():
+        x = np.concatenate([np.asarray(points, np.float64)[sel], np.ones((int(sel.sum()), 1))], axis=1)
+        y = np.asarray(points, np.float64)[sel] + np.asarray(flow, np.float64)[sel]
+        a = np.linalg.lstsq(x, y, rcond=None)[0]
+    return a.astype(np.float32)
+
+
+def apply_flow_map(points: np.ndarray, flow_map: np.ndarray, obj: np.ndarray) -> np.ndarray:
+    """Flow (..., n, 3) = ([p, 1] A - p) on object points, 0 elsewhere."""
+    moved = points @ flow_map[..., :3, :] + flow_map[..., 3:, :]
+    return ((moved - points) * obj[..., None]).astype(np.float32)
+
 
 class ReplayBuffer:
     def __init__(self, capacity: int, num_points: int, obs_capacity: int | None = None,
-                 fps_sizes: tuple[int, int] | None = None):
+                 fps_sizes: tuple[int, int] | None = None, backbone=None, flow: str = "rigid"):
+        """backbone: the BackboneConfig whose FPS plan is computed on insertion (sets fps_sizes);
+        without it, observations must bring `fps1`/`fps2` of size fps_sizes, or none (0, 0)."""
+        from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
+
+        if flow not in ("rigid", "dense"):
+            raise ValueError(f"flow must be 'rigid' or 'dense', got {flow!r}")
         self.capacity, self.n = int(capacity), int(num_points)
         self.obs_capacity = int(obs_capacity or int(1.25 * capacity) + 64)
-        nb = (self.n + 7) // 8
-        c, co = self.capacity, self.obs_capacity
-        self.points = np.zeros((co, self.n, 3), np.float16)
-        self.flow = np.zeros((co, self.n, 3), np.float16)
-        self.mask_bits = np.zeros((co, nb), np.uint8)
-        self.valid_bits = np.zeros((co, nb), np.uint8)
-        self.slot_gen = np.zeros(co, np.int64)
-        self.fps_sizes = tuple(fps_sizes) if fps_sizes else (0, 0)
-        self.fps1 = np.zeros((co, self.fps_sizes[0]), np.int16)  # cached FPS indices (see attach_fps)
-        self.fps2 = np.zeros((co, self.fps_sizes[1]), np.int16)
-        self.t_slot = np.zeros((c, 2), np.int64)  # obs slot, next obs slot
-        self.t_gen = np.zeros((c, 2), np.int64)
-        self.point = np.zeros(c, np.int16 if self.n < 2 ** 15 else np.int32)
-        self.motion = np.zeros((c, 3), np.float32)
-        self.reward = np.zeros(c, np.float32)
-        self.terminated = np.zeros(c, np.bool_)
+        self.backbone = backbone
+        self.fps_sizes = tuple(plan_sizes(self.n, backbone)) if backbone is not None else tuple(fps_sizes or (0, 0))
+        self.flow = flow
+        self._obs_lay = _obs_layout(self.n, self.fps_sizes, flow)
+        self._tr_lay = _transition_layout(self.n)
+        for k, (shape, dt) in self._obs_lay.items():
+            setattr(self, k, _zeros((self.obs_capacity, *shape), dt))
+        for k, (shape, dt) in self._tr_lay.items():
+            setattr(self, k, _zeros((self.capacity, *shape), dt))
         self.obs_ptr = 0
+        self.obs_count = 0  # observations ever added (the ring has wrapped once this passes obs_capacity)
         self.ptr = 0
         self.size = 0
 
     def __len__(self) -> int:
         return self.size
 
+    # ------------------------------------------------------------------ writing
     def add_obs(self, obs: dict) -> tuple[int, int]:
-        """Store a learner observation; returns a handle (slot, generation) for `add`."""
+        """Store a learner observation; returns a handle (slot, generation) for `add`.
+
+        Replaces obs["points"], obs["flow"] by their stored (decoded) values and sets obs["fps1"],
+        obs["fps2"] to the stored plan (computed here when the buffer has a backbone).
+        """
         s = self.obs_ptr
-        self.points[s] = obs["points"]
-        self.flow[s] = obs["flow"]
-        self.mask_bits[s] = np.packbits(np.asarray(obs["object_mask"]) > 0.5)
-        self.valid_bits[s] = np.packbits(np.asarray(obs["valid"]) > 0.5)
+        valid = np.asarray(obs["valid"]) > 0.5
+        obj = (np.asarray(obs["object_mask"]) > 0.5) & valid
+        self.xyz[s], self.box[s] = encode_points(obs["points"], obj, valid)
+        pts = decode_points(self.xyz[s], self.box[s], obj, valid)
+        if self.flow == "rigid":
+            self.flow_map[s] = fit_flow_map(obs["points"], obs["flow"], obj)
+            flow = apply_flow_map(pts, self.flow_map[s], obj)
+            self._check_rigid(np.asarray(obs["flow"], np.float32), flow, obj)
+        else:
+            self.flow16[s] = obs["flow"]
+            flow = self.flow16[s].astype(np.float32)
+        self.mask_bits[s] = np.packbits(obj)
+        self.valid_bits[s] = np.packbits(valid)
         if self.fps_sizes[0]:
-            self.fps1[s], self.fps2[s] = obs["fps1"], obs["fps2"]
+            if self.backbone is not None:
+                fps1, fps2 = self._plan(pts, valid)
+            else:
+                fps1, fps2 = obs["fps1"], obs["fps2"]
+            self.fps1[s], self.fps2[s] = fps1, fps2
+            obs["fps1"], obs["fps2"] = self.fps1[s].astype(np.int64), self.fps2[s].astype(np.int64)
+        obs["points"], obs["flow"] = pts, flow
         self.slot_gen[s] += 1
         self.obs_ptr = (s + 1) % self.obs_capacity
+        self.obs_count += 1
         return s, int(self.slot_gen[s])
+
+    def _plan(self, pts: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        import torch
+
+        from hacman_drake.learning.pointnet2 import fps_indices
+
+        i1, i2 = fps_indices(torch.from_numpy(pts[None]), torch.from_numpy(valid[None]), self.backbone)
+        return i1[0].numpy(), i2[0].numpy()
+
+    @staticmethod
+    def _check_rigid(given: np.ndarray, decoded: np.ndarray, obj: np.ndarray) -> None:
+        scale = float(np.abs(given).max()) if given.size else 0.0
+        err = float(np.abs(given - decoded).max()) if given.size else 0.0
+        if err > 1e-3 + 2e-3 * scale:
+            raise ValueError(f"goal flow is not a rigid motion of the object points (max error {err:.2e} m "
+                             f"after fitting one); store it per point with ReplayBuffer(flow='dense')")
 
     def add(self, obs_h: tuple[int, int], point: int, motion: np.ndarray, reward: float, terminated: bool,
             next_h: tuple[int, int]) -> None:
@@ -64,15 +200,19 @@ class ReplayBuffer:
         self.ptr = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
+    # ------------------------------------------------------------------ reading
     def _live(self, idx: np.ndarray) -> np.ndarray:
         return (self.slot_gen[self.t_slot[idx]] == self.t_gen[idx]).all(axis=1)
 
     def _obs(self, slots: np.ndarray) -> dict[str, np.ndarray]:
-        unpack = lambda bits: np.unpackbits(bits, axis=1, count=self.n).astype(np.float32)  # noqa: E731
-        out = {"points": self.points[slots].astype(np.float32), "flow": self.flow[slots].astype(np.float32),
-               "object_mask": unpack(self.mask_bits[slots]), "valid": unpack(self.valid_bits[slots])}
+        unpack = lambda bits: np.unpackbits(bits, axis=1, count=self.n).astype(bool)  # noqa: E731
+        obj, valid = unpack(self.mask_bits[slots]), unpack(self.valid_bits[slots])
+        pts = decode_points(self.xyz[slots], self.box[slots], obj, valid)
+        flow = (apply_flow_map(pts, self.flow_map[slots], obj) if self.flow == "rigid"
+                else self.flow16[slots].astype(np.float32))
+        out = {"points": pts, "flow": flow, "object_mask": obj.astype(np.float32), "valid": valid.astype(np.float32)}
         if self.fps_sizes[0]:
-            out["fps1"], out["fps2"] = self.fps1[slots], self.fps2[slots]
+            out["fps1"], out["fps2"] = self.fps1[slots].astype(np.int64), self.fps2[slots].astype(np.int64)
         return out
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict:
@@ -90,38 +230,60 @@ class ReplayBuffer:
                 "point": self.point[idx].astype(np.int64), "motion": self.motion[idx],
                 "reward": self.reward[idx], "terminated": self.terminated[idx]}
 
-    # ------------------------------------------------------------------ accounting & persistence
+    # ------------------------------------------------------------------ accounting
     def bytes_per_obs(self) -> int:
-        return (self.points[0].nbytes + self.flow[0].nbytes + self.mask_bits[0].nbytes + self.valid_bits[0].nbytes
-                + self.fps1[0].nbytes + self.fps2[0].nbytes + 8)
+        return _row_bytes(self._obs_lay)
 
     def bytes_per_transition(self, mean_episode_length: float = 10.0) -> float:
         """Observation bytes (1 + 1/episode length slots) plus the transition record."""
-        rec = (self.t_slot[0].nbytes + self.t_gen[0].nbytes + self.point[:1].nbytes + self.motion[0].nbytes
-               + self.reward[:1].nbytes + self.terminated[:1].nbytes)
-        return self.bytes_per_obs() * (1.0 + 1.0 / mean_episode_length) + rec
+        return self.bytes_per_obs() * (1.0 + 1.0 / mean_episode_length) + _row_bytes(self._tr_lay)
 
     def allocated_bytes(self) -> int:
         return sum(a.nbytes for a in self._arrays().values())
 
-    def _arrays(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in ("points", "flow", "mask_bits", "valid_bits", "fps1", "fps2", "slot_gen", "t_slot",
-                                               "t_gen", "point", "motion", "reward", "terminated")}
+    @staticmethod
+    def allocated_bytes_for(capacity: int, num_points: int, fps_sizes: tuple[int, int], flow: str = "rigid",
+                            obs_capacity: int | None = None) -> int:
+        """What `allocated_bytes` would be, without allocating (default 1.25x observation ring)."""
+        oc = int(obs_capacity or int(1.25 * capacity) + 64)
+        return (oc * _row_bytes(_obs_layout(num_points, tuple(fps_sizes), flow))
+                + capacity * _row_bytes(_transition_layout(num_points)))
 
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in (*self._obs_lay, *self._tr_lay)}
+
+    # ------------------------------------------------------------------ persistence
     def save(self, path: str) -> None:
-        meta = np.array([self.capacity, self.n, self.obs_capacity, self.obs_ptr, self.ptr, self.size,
-                         *self.fps_sizes], np.int64)
+        """Write the filled part only: the slots and transitions written so far (all, once wrapped)."""
+        n_obs = min(self.obs_count, self.obs_capacity)
+        meta = np.array([FORMAT, self.capacity, self.n, self.obs_capacity, self.obs_ptr, self.obs_count,
+                         self.ptr, self.size, *self.fps_sizes, int(self.flow == "rigid")], np.int64)
+        arrays = {k: getattr(self, k)[:n_obs] for k in self._obs_lay}
+        arrays.update({k: getattr(self, k)[:self.size] for k in self._tr_lay})
         with open(path, "wb") as f:
-            np.savez(f, meta=meta, **self._arrays())
+            np.savez(f, meta=meta, **arrays)
 
     @classmethod
-    def load(cls, path: str) -> "ReplayBuffer":
+    def load(cls, path: str, backbone=None) -> "ReplayBuffer":
+        """Load a saved buffer; `backbone` (as given to the constructor) must match its plan sizes."""
         with np.load(path) as z:
-            cap, n, ocap, optr, ptr, size, f1, f2 = (int(v) for v in z["meta"])
-            buf = cls(cap, n, ocap, (f1, f2))
+            meta = [int(v) for v in z["meta"]]
+            if meta[0] != FORMAT or len(meta) != 11:
+                raise ValueError(f"{path} is a replay buffer of format {meta[0] if len(meta) == 11 else 1}; "
+                                 f"this build reads format {FORMAT}")
+            _, cap, n, ocap, optr, ocount, ptr, size, f1, f2, rigid = meta
+            buf = cls(cap, n, ocap, (f1, f2), flow="rigid" if rigid else "dense")
+            if backbone is not None:
+                from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
+
+                if tuple(plan_sizes(n, backbone)) != (f1, f2):
+                    raise ValueError(f"{path} holds FPS plans of sizes {(f1, f2)}, the config needs "
+                                     f"{tuple(plan_sizes(n, backbone))}")
+                buf.backbone = backbone
             for k, arr in buf._arrays().items():
-                arr[...] = z[k]
-        buf.obs_ptr, buf.ptr, buf.size = optr, ptr, size
+                saved = z[k]
+                arr[: len(saved)] = saved
+        buf.obs_ptr, buf.obs_count, buf.ptr, buf.size = optr, ocount, ptr, size
         return buf
 
 

@@ -36,9 +36,10 @@ from hacman_drake.learning.evaluate import run_episodes, summarize
 from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3
 from hacman_drake.learning.location_policy import HybridPolicy
 from hacman_drake.learning.networks import ObsBatch
-from hacman_drake.learning.observations import attach_fps, to_learner_obs
-from hacman_drake.learning.pointnet2 import fps_sizes
+from hacman_drake.learning import neighbours_cpu
+from hacman_drake.learning.observations import to_learner_obs
 from hacman_drake.learning.replay_buffer import ReplayBuffer
+from hacman_drake.learning.runtime import tune_allocator
 
 CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_success", "train_return",
               "train_final_distance", "eval_success", "eval_final_distance", "q_mean", "target_mean",
@@ -166,6 +167,8 @@ class Trainer:
         self.device = torch.device(opts.device)
         if cfg.train.torch_threads > 0:
             torch.set_num_threads(cfg.train.torch_threads)
+        neighbours_cpu.set_threads(torch.get_num_threads())
+        tune_allocator()  # the learner reuses large tensor blocks instead of faulting in new pages
         self.total_steps = cfg.train.total_steps if opts.total_steps is None else opts.total_steps
         self.num_envs = cfg.train.num_workers if opts.num_workers is None else opts.num_workers
         if self.total_steps < 1 or self.num_envs < 1:
@@ -195,12 +198,12 @@ class Trainer:
         return {} if self.opts.ray_address is None else {"ray_address": self.opts.ray_address}
 
     def _new_buffer(self, n_pts: int) -> ReplayBuffer:
-        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, fps_sizes=fps_sizes(n_pts, self.cfg.network.backbone))
+        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, backbone=self.cfg.network.backbone)
 
     def _learner_obs(self, env_obs: list[dict]) -> list[dict]:
-        lobs = [to_learner_obs(o, self.cfg.obs, self.rng) for o in env_obs]
-        attach_fps(lobs, self.cfg.network.backbone)
-        return lobs
+        """Learner observations; each goes through buffer.add_obs before the policy sees it, which
+        stores it, computes its FPS plan and gives it the stored values (what replay will see)."""
+        return [to_learner_obs(o, self.cfg.obs, self.rng) for o in env_obs]
 
     # ------------------------------------------------------------------ persistence
     def _state(self) -> dict:
@@ -252,7 +255,10 @@ class Trainer:
         self.elapsed_before = float(st["elapsed"])
         self.recent = [{"success": bool(s), "return": r, "goal_distance": d} for s, r, d in st["recent"]]
         if (folder / "buffer.npz").exists():
-            self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"))
+            try:
+                self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"), backbone=self.cfg.network.backbone)
+            except ValueError as err:  # a buffer of an older layout
+                print(f"note: {err}; resuming with an empty replay buffer")
         else:
             print(f"note: {folder} has no replay buffer; resuming with an empty one")
 

@@ -104,3 +104,25 @@ def test_set_abstraction_matches_explicit_pair_mlp():
     w = torch.cat([sa.lin_x.weight, sa.lin_p.weight], 1)
     ref = sa.rest(torch.relu(pair @ w.T + sa.lin_x.bias)).amax(2)
     torch.testing.assert_close(out, ref, rtol=1e-5, atol=1e-5)
+
+
+def test_chunked_set_abstraction_equals_unchunked_with_gradients():
+    """Chunked + checkpointed SA (CPU default) gives the same output and gradients as one pass."""
+    from hacman_drake.learning.pointnet2 import SetAbstraction
+
+    torch.manual_seed(0)
+    pos, valid = _cloud(6, b=2, n=50)
+    centers = pos[:, :9]
+    nbr, _ = ball_query(pos, valid, centers, 0.4, 5)
+    grads = []
+    for rows in (0, 20):  # 20 rows = 2 centres per chunk at b=2, k=5
+        torch.manual_seed(1)
+        sa = SetAbstraction(4, [8, 6], chunk_rows=rows)
+        x = torch.randn(2, 50, 4, generator=torch.Generator().manual_seed(2), requires_grad=True)
+        out = sa(x, pos, centers, nbr)
+        (out.square().sum()).backward()
+        grads.append((out.detach(), x.grad.clone(), [p.grad.clone() for p in sa.parameters()]))
+    torch.testing.assert_close(grads[0][0], grads[1][0])
+    torch.testing.assert_close(grads[0][1], grads[1][1])
+    for a, b in zip(grads[0][2], grads[1][2]):
+        torch.testing.assert_close(a, b)
