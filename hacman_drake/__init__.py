@@ -1,6 +1,13 @@
 """HACMan on Drake: object-centric hybrid actor-critic maps for non-prehensile manipulation."""
 
+import os
 from pathlib import Path
+
+# OpenMP threads that wait by sleeping, not spinning: on this project's shared 2-core machines a
+# spinning torch thread holds a core that the other one needs, and a learner update went from
+# ~0.5 s to 6-9 s under load (scripts/bench_learner.py). Only takes effect when hacman_drake is
+# imported before torch (the CLI and the scripts do); an explicit setting is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
 

@@ -22,6 +22,7 @@ import os
 import time
 from collections import defaultdict
 
+import hacman_drake  # noqa: F401  (before torch: sets the OpenMP wait policy)
 import numpy as np
 import torch
 from torch.utils.flop_counter import FlopCounterMode
@@ -104,12 +105,10 @@ def count_flops(agent: HybridTD3, batch, by_layer: bool) -> tuple[float, dict[st
         m.chunk_rows = r
     blocks: dict[str, float] = defaultdict(float)
     for mod, ops in fc.get_flop_counts().items():
-        parts = mod.split(".")
-        # leaf blocks: e.g. HybridTD3's critic.backbone.sa1 -> "sa1", critic.q1 -> "heads"
-        if len(parts) >= 2 and parts[-1] in ("sa1", "sa2", "sa3", "fp1", "fp2", "fp3") and parts[-2] == "backbone":
+        parts = mod.split(".")  # e.g. ActorMap.backbone.sa1, or PointNet2Seg.sa1 (critic.features)
+        if parts[-1] in ("sa1", "sa2", "sa3", "fp1", "fp2", "fp3") and (len(parts) == 2 or parts[-2] == "backbone"):
             blocks[parts[-1]] += sum(ops.values()) / period
-        elif len(parts) >= 1 and parts[-1] in ("q1", "q2", "head"):
-            blocks["heads"] += sum(ops.values()) / period
+    blocks["heads"] = fc.get_total_flops() / period - sum(blocks.values())
     return fc.get_total_flops() / period, dict(blocks)
 
 

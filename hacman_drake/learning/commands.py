@@ -41,7 +41,7 @@ def add_parser(subparsers) -> None:
                    help="continue the run in --out from its latest checkpoint, with its recorded variant, "
                         "seed, config and env options")
     t.add_argument("--config", default=None,
-                   help="named config (paper|cpu-small; default paper on CUDA, cpu-small on CPU) or a YAML file")
+                   help="named config (paper|cpu|cpu-small; default paper on CUDA, cpu on CPU) or a YAML file")
     t.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="config override, e.g. --set algo.initial_steps=500 (repeatable)")
     t.add_argument("--ablation", default=None, help="greedy | random-location | no-actor-map (configs.ABLATIONS)")
@@ -80,7 +80,7 @@ def _load_cfg(name: str | None, device: str):
     from hacman_drake.learning.configs import load_config, named_config
 
     if name is None:
-        name = "paper" if device == "cuda" else "cpu-small"
+        name = "paper" if device == "cuda" else "cpu"
     if name.endswith((".yaml", ".yml")) or Path(name).is_file():
         return load_config(name)
     return named_config(name)

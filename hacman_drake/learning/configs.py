@@ -180,36 +180,33 @@ def cpu_small() -> Config:
 
 
 def cpu() -> Config:
-    """The default CPU config: the paper's observation (400 object + 400 background points) with a
-    narrower, bf16 network sized by measurement on two cores (scripts/bench_learner.py).
+    """The default CPU config: the paper's observation (400 object + 400 background points) on
+    two CPU cores, with cpu-small's widths and a sampling chosen by measurement
+    (scripts/bench_learner.py; see learning/README.md for the grid).
 
     Departures from the paper's table (Appendix B) and its PyG PointNet++ sizes, and why:
-      * PointNet++ widths (SA [32,64]/[64,128], global [128,256], FP [128]/[64]/[64] instead of
-        [64,64,128]/[128,128,256], [256,512,1024], [256,256]/[256,128]/[128,128,128]) and 16 instead
-        of 64 neighbours per ball: the paper-sized update costs ~270 GFLOP;
-      * SA1 keeps 1 in 4 points (paper 1 in 5) with radius 0.25 (paper 0.2), SA2 radius 0.5
-        (paper 0.4): fewer neighbours need a slightly larger ball to cover the same surface;
+      * PointNet++ widths SA [16,32]/[32,64], global [64,128], FP [64]/[64]/[64] (paper
+        [64,64,128]/[128,128,256], [256,512,1024], [256,256]/[256,128]/[128,128,128]) and 16
+        neighbours per ball (PyG's 64): a paper-sized update is ~270 GFLOP;
+      * SA1 keeps 1 point in 8 (paper 1 in 5) with radius 0.3 (paper 0.2); SA2 radius 0.5
+        (paper 0.4): fewer, larger balls. At 1 in 4 an update cost 1.5x more for the same widths;
       * critic/actor MLPs [64, 64] / [64] (paper [128, 128, 128]);
-      * lr 1e-3 and rewards x10, initial steps 1000 (paper 1e-4, x1, 10000): as cpu-small, what
-        made the toy and single-planar runs learn in hours;
-      * bf16 autocast over the networks (the paper trains in fp32; targets and losses stay fp32).
+      * lr 1e-3 and rewards x10, 1000 initial random steps (paper 1e-4, x1, 10000), as cpu-small:
+        what made the toy and the single-cube planar runs learn within hours here;
+      * bf16 autocast over the networks (the paper trains in fp32); weights, optimiser state,
+        targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
-    every 4th critic update (0.5 per step), tau 0.005, beta 0.1, clamp [-20, 0].
+    every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0].
     """
-    bb = BackboneConfig(
-        sa1_ratio=0.25, sa1_radius=0.25, sa1_mlp=[32, 64],
-        sa2_ratio=0.25, sa2_radius=0.5, sa2_mlp=[64, 128],
-        global_mlp=[128, 256], fp3_mlp=[128], fp2_mlp=[64], fp1_mlp=[64],
-        max_neighbors=16, interp_k=3,
-    )
-    return Config(
-        name="cpu",
-        network=NetworkConfig(backbone=bb, critic_mlp=[64, 64], actor_mlp=[64], precision="bf16"),
-        obs=ObsConfig(num_object_points=400, num_background_points=400),
-        algo=AlgoConfig(initial_steps=1000, lr=1e-3, reward_scale=10.0),
-        train=TrainConfig(num_workers=2, buffer_size=200_000, eval_every=1000, checkpoint_every=1000,
-                          log_every=100, torch_threads=2),
-    )
+    cfg = cpu_small()
+    cfg.name = "cpu"
+    bb = cfg.network.backbone
+    bb.sa1_ratio, bb.sa1_radius = 0.125, 0.3
+    cfg.network.precision = "bf16"
+    cfg.obs = ObsConfig(num_object_points=400, num_background_points=400)
+    cfg.train.buffer_size = 200_000
+    cfg.train.torch_threads = 2
+    return cfg
 
 
 NAMED_CONFIGS = {"paper": Config, "cpu": cpu, "cpu-small": cpu_small}

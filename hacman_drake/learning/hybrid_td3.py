@@ -101,8 +101,8 @@ class HybridTD3:
             q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
             y_b = hybrid_target(q1n, q2n, nxt.candidates_bc, batch.reward_b, batch.terminated_b,
                                 a.gamma, a.beta, a.q_clamp, a.location_policy)
-        f_bnc = self.critic.features(batch.obs.x_bnc, batch.obs.plan)
-        f_bc = f_bnc[torch.arange(f_bnc.shape[0], device=self.device), batch.obs.col_of[batch.point_b]]
+        # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone
+        f_bc = self.critic.features(batch.obs.x_bnc, batch.obs.plan, batch.point_b.view(-1, 1))[:, 0]
         q1_b, q2_b = self.critic.q(f_bc, batch.motion_b3)
         critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
         self.critic_opt.zero_grad(set_to_none=True)

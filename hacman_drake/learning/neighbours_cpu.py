@@ -57,41 +57,47 @@ def _ball_query(pos, valid, ctr, r2, k, out, cnt):  # pragma: no cover - compile
 
 
 @_njit(parallel=True)
-def _knn(src, svalid, dst, k, idx, d2):  # d2 is returned holding the weights  # pragma: no cover - compiled
-    b_, n = dst.shape[0], dst.shape[1]
-    m = src.shape[1]
-    for bi in _prange(b_ * n):
-        b = bi // n
-        i = bi - b * n
-        x, y, z = dst[b, i, 0], dst[b, i, 1], dst[b, i, 2]
-        for q in range(k):
-            d2[b, i, q] = np.inf
-            idx[b, i, q] = 0
-        worst = np.inf
-        for j in range(m):
-            if svalid[b, j]:
-                dx = src[b, j, 0] - x
-                dy = src[b, j, 1] - y
-                dz = src[b, j, 2] - z
-                d = dx * dx + dy * dy + dz * dz
-                if d < worst:  # insert, keeping the k best sorted (strict: ties keep the lower index)
+def _knn(src_t, pen, dst_t, k, idx, w):  # pragma: no cover - compiled
+    """src_t (B,3,m), dst_t (B,3,n) coordinate-major so the distance loop vectorises; pen (B,m)
+    is 0 for valid sources, inf for padding."""
+    b_, m, n = src_t.shape[0], src_t.shape[2], dst_t.shape[2]
+    for b in _prange(b_):
+        d = np.empty(m, np.float32)
+        bd = np.empty(k, np.float32)
+        bi = np.empty(k, np.int64)
+        sx, sy, sz, pp = src_t[b, 0], src_t[b, 1], src_t[b, 2], pen[b]
+        for i in range(n):
+            x, y, z = dst_t[b, 0, i], dst_t[b, 1, i], dst_t[b, 2, i]
+            for j in range(m):
+                dx = sx[j] - x
+                dy = sy[j] - y
+                dz = sz[j] - z
+                d[j] = dx * dx + dy * dy + dz * dz + pp[j]
+            for q in range(k):
+                bd[q] = np.inf
+                bi[q] = 0
+            worst = np.inf
+            for j in range(m):
+                dj = d[j]
+                if dj < worst:  # insert, keeping the k best sorted (strict: ties keep the lower index)
                     q = k - 1
-                    while q > 0 and d2[b, i, q - 1] > d:
-                        d2[b, i, q] = d2[b, i, q - 1]
-                        idx[b, i, q] = idx[b, i, q - 1]
+                    while q > 0 and bd[q - 1] > dj:
+                        bd[q] = bd[q - 1]
+                        bi[q] = bi[q - 1]
                         q -= 1
-                    d2[b, i, q] = d
-                    idx[b, i, q] = j
-                    worst = d2[b, i, k - 1]
-        # normalised inverse squared distances (as PyG's knn_interpolate); 0 for missing sources
-        tot = 0.0
-        for q in range(k):
-            w = 1.0 / max(d2[b, i, q], 1e-16) if d2[b, i, q] < np.inf else 0.0
-            d2[b, i, q] = w
-            tot += w
-        tot = max(tot, 1e-30)
-        for q in range(k):
-            d2[b, i, q] = d2[b, i, q] / tot
+                    bd[q] = dj
+                    bi[q] = j
+                    worst = bd[k - 1]
+            # normalised inverse squared distances (as PyG's knn_interpolate); 0 for missing sources
+            tot = 0.0
+            for q in range(k):
+                wq = 1.0 / max(bd[q], 1e-16) if bd[q] < np.inf else 0.0
+                w[b, i, q] = wq
+                tot += wq
+            tot = max(tot, 1e-30)
+            for q in range(k):
+                w[b, i, q] = w[b, i, q] / tot
+                idx[b, i, q] = bi[q]
 
 
 @_njit(parallel=True)
@@ -129,6 +135,10 @@ def set_threads(n: int) -> None:
         nb.set_num_threads(max(1, min(n, nb.config.NUMBA_NUM_THREADS)))
 
 
+def _coords_first(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.transpose(np.asarray(a, np.float32), (0, 2, 1)))
+
+
 def _f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
 
@@ -147,7 +157,8 @@ def knn_weights(src: np.ndarray, src_valid: np.ndarray, dst: np.ndarray, k: int)
     b, n = dst.shape[:2]
     idx = np.zeros((b, n, k), np.int64)
     w = np.zeros((b, n, k), np.float32)
-    _knn(_f32(src), np.ascontiguousarray(src_valid, np.bool_), _f32(dst), k, idx, w)
+    pen = np.where(np.asarray(src_valid, bool), np.float32(0), np.float32(np.inf)).astype(np.float32)
+    _knn(_coords_first(src), pen, _coords_first(dst), k, idx, w)
     return idx, w
 
 

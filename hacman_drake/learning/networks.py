@@ -54,10 +54,11 @@ class CriticMap(nn.Module):
         self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
         self.precision = cfg.precision
 
-    def features(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
-        """Per-point features (in bf16 under bf16 precision: they only feed the Q heads)."""
+    def features(self, x_bnc: torch.Tensor, plan: SamplingPlan, points_br: torch.Tensor | None = None) -> torch.Tensor:
+        """Per-point features at plan.out_cols, or at `points_br` only (B, r full-point indices);
+        in bf16 under bf16 precision (they only feed the Q heads)."""
         with autocast(x_bnc.device, self.precision):
-            return self.backbone(x_bnc, plan)[0]
+            return self.backbone(x_bnc, plan, points_br)[0]
 
     def q(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         with autocast(f_bnc.device, self.precision):

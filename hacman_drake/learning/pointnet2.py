@@ -123,7 +123,7 @@ def gather_points(x_bnc: torch.Tensor, idx_b_any: torch.Tensor) -> torch.Tensor:
 
 def interpolate(feat_bmc: torch.Tensor, idx_bnk: torch.Tensor, w_bnk: torch.Tensor) -> torch.Tensor:
     """Weighted sum of source features at k-NN indices -> (B, n, C)."""
-    return (gather_points(feat_bmc, idx_bnk) * w_bnk.unsqueeze(-1)).sum(-2)
+    return (gather_points(feat_bmc, idx_bnk) * w_bnk.unsqueeze(-1).to(feat_bmc.dtype)).sum(-2)
 
 
 def normalize_positions(pos_bn3: torch.Tensor, valid_bn: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -158,8 +158,21 @@ class SamplingPlan:
     up2_idx: torch.Tensor  # level2 -> level1 interpolation
     up2_w: torch.Tensor
     out_cols: torch.Tensor  # level-0 columns that get per-point outputs
-    up1_idx: torch.Tensor  # level1 -> level0[out_cols] interpolation
-    up1_w: torch.Tensor
+    interp_k: int
+    _up1: tuple[torch.Tensor, torch.Tensor] | None = None
+
+    def up1(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """level1 -> level0[out_cols] k-NN interpolation (idx, w), computed on first use: a critic
+        step only needs it at the chosen points (`up1_at`), so most updates never build it for s."""
+        if self._up1 is None:
+            with torch.no_grad():
+                self._up1 = knn_weights(self.pos1_bm3, self.valid1_bm, self.pos0_bn3[:, self.out_cols], self.interp_k)
+        return self._up1
+
+    def up1_at(self, points_br: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The same interpolation at r level-0 points per sample (B, r full-point indices)."""
+        with torch.no_grad():
+            return knn_weights(self.pos1_bm3, self.valid1_bm, gather_points(self.pos0_bn3, points_br), self.interp_k)
 
 
 def fps_sizes(n: int, cfg: BackboneConfig) -> tuple[int, int]:
@@ -199,9 +212,8 @@ def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneCo
         up2_idx, up2_w = knn_weights(pos2, valid2, pos1, cfg.interp_k)
         if out_cols is None:
             out_cols = torch.arange(n, device=pos0.device)
-        up1_idx, up1_w = knn_weights(pos1, valid1, pos0[:, out_cols], cfg.interp_k)
     return SamplingPlan(pos0, valid_bn, scale_b, idx1, pos1, valid1, nbr1, idx2, pos2, valid2, nbr2,
-                        up2_idx, up2_w, out_cols, up1_idx, up1_w)
+                        up2_idx, up2_w, out_cols, cfg.interp_k)
 
 
 # ----------------------------------------------------------------------------- modules
@@ -219,6 +231,17 @@ def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def max_over_neighbours(h_bmkc: torch.Tensor) -> torch.Tensor:
+    """max over dim 2. Without autograd a loop of in-place maxima over the k slices: torch's
+    reduction over a middle dimension ran 5x slower on CPU (36 vs 7 ms on 6.5M values)."""
+    if (torch.is_grad_enabled() and h_bmkc.requires_grad) or h_bmkc.device.type != "cpu":
+        return h_bmkc.amax(dim=2)  # its backward splits ties (duplicated padding slots) exactly
+    out = h_bmkc.select(2, 0).clone()
+    for j in range(1, h_bmkc.shape[2]):
+        torch.maximum(out, h_bmkc.select(2, j), out=out)
+    return out
+
+
 class SetAbstraction(nn.Module):
     """PointConv-style SA: MLP([x_j, p_j - p_c]) over each ball, max over neighbours.
 
@@ -227,10 +250,11 @@ class SetAbstraction(nn.Module):
 
     The pair MLP has one row per (centre, neighbour): at the paper's sizes 655k rows, ~0.3 GB per
     layer, so a pass was bound by memory traffic and page faults. On CPU it runs in chunks of
-    about `chunk_rows` rows that stay in cache; under autograd each chunk is checkpointed (its
+    about 1M values (`chunk_rows` rows); under autograd each chunk is checkpointed (its
     activations are recomputed in backward instead of stored), which costs one extra chunk
-    forward and keeps the working set small. chunk_rows=0 computes everything at once (the
-    default on CUDA, where memory bandwidth is not the limit).
+    forward and keeps the working set small. Small activations (under ~8M values) are not
+    chunked: there the extra ops cost more than the traffic saved. chunk_rows=0 computes
+    everything at once (the default on CUDA, where memory bandwidth is not the limit).
     """
 
     def __init__(self, in_ch: int, channels: list[int], chunk_rows: int | None = None):
@@ -238,18 +262,21 @@ class SetAbstraction(nn.Module):
         self.lin_x = nn.Linear(in_ch, channels[0])
         self.lin_p = nn.Linear(3, channels[0], bias=False)
         self.rest = mlp(channels)
-        self.chunk_rows = chunk_rows  # None: 16384 on CPU, unchunked elsewhere
+        self.chunk_rows = chunk_rows  # None: chunk large activations on CPU only; 0: never
 
     def _pairs(self, h_bnc: torch.Tensor, hc_bmc: torch.Tensor, nbr_bmk: torch.Tensor) -> torch.Tensor:
         h_bmkc = gather_points(h_bnc, nbr_bmk) - hc_bmc.unsqueeze(2)
         # masked neighbour slots repeat the first (always inside) neighbour, so a plain max is exact
-        return self.rest(h_bmkc.relu_()).amax(dim=2)
+        return max_over_neighbours(self.rest(h_bmkc.relu_()))
 
     def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk):
         h_bnc = self.lin_x(x_bnc) + self.lin_p(pos_bn3)
         hc_bmc = self.lin_p(center_bm3)
         b, m, k = nbr_bmk.shape
-        rows = self.chunk_rows if self.chunk_rows is not None else (int(__import__("os").environ.get("SA_CHUNK", 16384)) if x_bnc.device.type == "cpu" else 0)
+        width = max(l.out_features for l in self.rest if isinstance(l, nn.Linear)) if len(self.rest) else hc_bmc.shape[-1]
+        rows = self.chunk_rows
+        if rows is None:  # chunk only activations over ~8M values (32 MB fp32), into ~1M-value chunks
+            rows = (1 << 20) // width if x_bnc.device.type == "cpu" and b * m * k * width > (8 << 20) else 0
         step = max(1, rows // max(1, b * k)) if rows > 0 else m
         if step >= m:
             return self._pairs(h_bnc, hc_bmc, nbr_bmk)
@@ -291,7 +318,10 @@ class PointNet2Seg(nn.Module):
         self.out_dim = cfg.fp1_mlp[-1]
         self.global_dim = c3
 
-    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan,
+                points_br: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-point features at plan.out_cols, or only at `points_br` (B, r full-point indices):
+        the last FP layer is the only per-point one, so that is all that changes."""
         p = plan
         x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
         x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
@@ -299,5 +329,11 @@ class PointNet2Seg(nn.Module):
         # FP k=1 from the single global point is a broadcast
         h2 = self.fp3(torch.cat([g_bc.unsqueeze(1).expand(-1, x2.shape[1], -1), x2], dim=-1))
         h1 = self.fp2(torch.cat([interpolate(h2, p.up2_idx, p.up2_w), x1], dim=-1))
-        h0 = self.fp1(torch.cat([interpolate(h1, p.up1_idx, p.up1_w), x_bnc[:, p.out_cols]], dim=-1))
+        if points_br is None:
+            up_idx, up_w = p.up1()
+            x0 = x_bnc[:, p.out_cols]
+        else:
+            up_idx, up_w = p.up1_at(points_br)
+            x0 = gather_points(x_bnc, points_br)
+        h0 = self.fp1(torch.cat([interpolate(h1, up_idx, up_w), x0], dim=-1))
         return h0, g_bc

@@ -41,6 +41,27 @@ def test_hybrid_td3_learns_toy_push(tmp_path):
 
 
 @pytest.mark.slow
+def test_bf16_learns_like_fp32(tmp_path):
+    """Same seed, same short toy run, networks in fp32 and under bf16 autocast: both learn, and
+    the greedy success and the training curve agree within the noise of 30 episodes."""
+    import csv
+
+    out = {}
+    for prec in ("fp32", "bf16"):
+        before, after, wall = _run(tmp_path / prec, steps=700, extra=[f"network.precision={prec}"])
+        rows = list(csv.DictReader(open(tmp_path / prec / "run" / "progress.csv")))
+        out[prec] = (before, after, [float(r["train_success"]) for r in rows], wall)
+        print(f"{prec}: greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s; "
+              f"train success per 100 steps {out[prec][2]}")
+    for prec in out:  # both learn: untrained greedy success is 0.03 (fp32) / 0.17 (bf16) here
+        assert out[prec][1] >= 0.3
+    # two binomial(30) estimates: sd of the difference <= 0.13 at p=0.5; allow 2.5 sd
+    assert abs(out["fp32"][1] - out["bf16"][1]) <= 0.33
+    curve_gap = np.abs(np.array(out["fp32"][2]) - np.array(out["bf16"][2]))
+    assert curve_gap[-3:].mean() <= 0.3
+
+
+@pytest.mark.slow
 def test_hybrid_td3_learns_full_toy_planar(tmp_path):
     """The full toy-planar task (translation + yaw goals) to >= 90% greedy success."""
     cfg = apply_overrides(named_config("cpu-small"), ["algo.initial_steps=300", "train.eval_every=250",

@@ -126,3 +126,37 @@ def test_chunked_set_abstraction_equals_unchunked_with_gradients():
     torch.testing.assert_close(grads[0][1], grads[1][1])
     for a, b in zip(grads[0][2], grads[1][2]):
         torch.testing.assert_close(a, b)
+
+
+def test_features_at_chosen_points_equal_the_full_map():
+    """The critic step computes the last FP layer at the chosen point only: same values."""
+    cfg = cpu_small().network.backbone
+    torch.manual_seed(0)
+    net = PointNet2Seg(4, cfg)
+    pos, valid = _cloud(7, b=3, n=48)
+    x = torch.randn(3, 48, 4) * valid.unsqueeze(-1)
+    cols = torch.arange(10, 40)
+    plan = build_plan(pos, valid, cfg, cols)
+    full, _ = net(x, plan)
+    pick = torch.tensor([[12], [30], [39]])
+    at, _ = net(x, plan, pick)
+    torch.testing.assert_close(at[:, 0], full[torch.arange(3), pick[:, 0] - 10], rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_cpu_kernels_equal_dense_torch_versions(seed, monkeypatch):
+    """numba kernels (CPU) and the dense torch ops (the CUDA path) give the same plan."""
+    from hacman_drake.learning import neighbours_cpu
+
+    assert neighbours_cpu.AVAILABLE
+    pos, valid = _cloud(seed, b=4, n=90)
+    centers = pos[:, :20]
+    kern = (farthest_point_sample(pos, valid, 25), ball_query(pos, valid, centers, 0.3, 9),
+            knn_weights(centers, valid[:, :20], pos, 3))
+    monkeypatch.setattr(neighbours_cpu, "AVAILABLE", False)
+    dense = (farthest_point_sample(pos, valid, 25), ball_query(pos, valid, centers, 0.3, 9),
+             knn_weights(centers, valid[:, :20], pos, 3))
+    for a, b in zip(kern[:2], dense[:2]):
+        assert torch.equal(a[0], b[0]) and torch.equal(a[1], b[1])
+    assert torch.equal(kern[2][0], dense[2][0])
+    torch.testing.assert_close(kern[2][1], dense[2][1])
