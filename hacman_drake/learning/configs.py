@@ -254,7 +254,7 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
 # a checkpoint written before a key existed may lack exactly these and nothing else.
-ADDED_LATER = frozenset({"train.overlap_collection"})
+ADDED_LATER = frozenset({"train.overlap_collection", "network.precision"})  # absent = fp32, as trained
 
 
 def missing_keys(data: dict[str, Any], cls: type = None, prefix: str = "") -> list[str]:

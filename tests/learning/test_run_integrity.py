@@ -300,7 +300,7 @@ def test_io_error_at_checkpoint_is_clear_and_keeps_the_last_good_one(tmp_path, t
     Trainer(tiny_cfg, _opts(out, 40)).run()
     root = out / "checkpoints"
     buffer_bytes = (root / "ckpt-000000040" / "buffer.npz").stat().st_size
-    assert buffer_bytes > 100_000
+    assert buffer_bytes > 5_000  # buffers save only their filled part (40 steps here)
     tr = Trainer(tiny_cfg, _opts(out, 80), resume=True)
     with _FileSizeLimit(buffer_bytes // 2), pytest.raises(ckpt.CheckpointError) as err:
         tr.run()
