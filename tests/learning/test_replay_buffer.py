@@ -156,3 +156,21 @@ def test_old_format_buffer_is_refused_clearly(tmp_path):
     np.savez(path, meta=np.array([5, 16, 70, 0, 0, 0, 0, 0], np.int64))
     with pytest.raises(ValueError, match="format"):
         ReplayBuffer.load(str(path))
+
+
+def test_training_checkpoint_holds_only_the_filled_buffer(tmp_path, tiny_cfg):
+    """Issue 10: a checkpoint stored the whole buffer at capacity. 40 steps of a 200k buffer now
+    write ~40 transitions' worth, and resume gets them back."""
+    from hacman_drake.learning.configs import apply_overrides
+    from hacman_drake.learning.train import RunOptions, Trainer
+
+    cfg = apply_overrides(tiny_cfg, ["train.buffer_size=200000"])
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", total_steps=40, num_workers=2,
+                      processes=False, progress=False, tensorboard=False)
+    tr = Trainer(cfg, opts)
+    tr.run()
+    (path,) = (tmp_path / "run" / "checkpoints").glob("ckpt-*/buffer.npz")
+    assert os.path.getsize(path) < 100 * tr.buffer.bytes_per_transition() + 20_000
+    assert tr.buffer.allocated_bytes() > 100 * os.path.getsize(path)
+    back = Trainer(cfg, RunOptions(**{**opts.__dict__, "total_steps": 80}), resume=True).buffer
+    assert (back.size, back.obs_count) == (tr.buffer.size, tr.buffer.obs_count) and back.size >= 40
