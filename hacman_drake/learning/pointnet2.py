@@ -232,10 +232,13 @@ def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
 
 
 def max_over_neighbours(h_bmkc: torch.Tensor) -> torch.Tensor:
-    """max over dim 2. Without autograd a loop of in-place maxima over the k slices: torch's
-    reduction over a middle dimension ran 5x slower on CPU (36 vs 7 ms on 6.5M values)."""
+    """max over dim 2. Without autograd, on CPU, a loop of in-place maxima over the k slices:
+    torch's reduction over a middle dimension ran 5x slower there (36 vs 7 ms on 6.5M values).
+    Under autograd amax, whose backward splits ties (padding slots repeat the first neighbour)
+    exactly. (A slice-wise backward that gives each max to its first slot saved ~12% of an SA1
+    pass but moves gradients by float rounding, enough to change the seeded toy run.)"""
     if (torch.is_grad_enabled() and h_bmkc.requires_grad) or h_bmkc.device.type != "cpu":
-        return h_bmkc.amax(dim=2)  # its backward splits ties (duplicated padding slots) exactly
+        return h_bmkc.amax(dim=2)
     out = h_bmkc.select(2, 0).clone()
     for j in range(1, h_bmkc.shape[2]):
         torch.maximum(out, h_bmkc.select(2, j), out=out)

@@ -160,3 +160,12 @@ def test_cpu_kernels_equal_dense_torch_versions(seed, monkeypatch):
         assert torch.equal(a[0], b[0]) and torch.equal(a[1], b[1])
     assert torch.equal(kern[2][0], dense[2][0])
     torch.testing.assert_close(kern[2][1], dense[2][1])
+
+
+def test_max_over_neighbours_without_autograd_equals_amax():
+    from hacman_drake.learning.pointnet2 import max_over_neighbours
+
+    h = torch.randn(2, 4, 6, 5)
+    h[:, :, 4:] = h[:, :, :1]  # padding repeats the first neighbour
+    with torch.no_grad():
+        assert torch.equal(max_over_neighbours(h), h.amax(dim=2))
