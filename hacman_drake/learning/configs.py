@@ -53,7 +53,8 @@ class ObsConfig:
 
     num_object_points: int = 400  # 0 = keep all of the env's points
     num_background_points: int = 400
-    # "flow" (the paper's). "goal_pc" / "goal_transform" are ablations of a later issue.
+    # "flow" (the paper's); ablations (App. C): "goal_pc" (the goal cloud beside the observed one,
+    # told apart by a label) and "goal_transform" (the goal transform, 7 numbers, at each object point)
     goal_encoding: str = "flow"
 
 
@@ -115,8 +116,8 @@ class Config:
             raise ValueError(f"network.precision must be 'fp32' or 'bf16', got {self.network.precision!r}")
         if a.location_policy not in ("softmax", "random"):
             raise ValueError(f"algo.location_policy must be 'softmax' or 'random', got {a.location_policy!r}")
-        if o.goal_encoding != "flow":
-            raise ValueError(f"obs.goal_encoding={o.goal_encoding!r} is not built yet; only 'flow' is")
+        if o.goal_encoding not in ("flow", "goal_pc", "goal_transform"):
+            raise ValueError(f"obs.goal_encoding must be flow, goal_pc or goal_transform, got {o.goal_encoding!r}")
         if a.contact_mode != "point":
             raise ValueError(f"algo.contact_mode={a.contact_mode!r} is not built yet; only 'point' is")
         if not 0.0 <= a.gamma <= 1.0 or a.beta <= 0 or not 0.0 <= a.epsilon <= 1.0:
@@ -212,8 +213,8 @@ def cpu() -> Config:
 NAMED_CONFIGS = {"paper": Config, "cpu": cpu, "cpu-small": cpu_small}
 
 # Ablations of the paper (App. C) as overrides on any named config; same classes, no copies.
-# "goal-pc", "goal-transform", "regress-location" and "no-location" are named by the config fields
-# they need (obs.goal_encoding, algo.contact_mode) and rejected by validate() until built.
+# "regress-location" and "no-location" are named by the config field they need (algo.contact_mode)
+# and rejected by validate() until built.
 ABLATIONS: dict[str, list[str]] = {
     "greedy": ["algo.gamma=0.0"],
     "random-location": ["algo.location_policy=random"],

@@ -15,7 +15,7 @@ import torch
 import torch.nn.functional as F
 
 from hacman_drake.learning.configs import Config
-from hacman_drake.learning.networks import ActorMap, CriticMap, ObsBatch
+from hacman_drake.learning.networks import GOAL_ENCODINGS, ActorMap, CriticMap, ObsBatch
 
 
 def location_weights(q_bn: torch.Tensor, candidates_bn: torch.Tensor, beta: float, mode: str = "softmax") -> torch.Tensor:
@@ -72,8 +72,9 @@ class HybridTD3:
         self.cfg = cfg
         self.device = torch.device(device)
         torch.manual_seed(seed)
-        self.actor = ActorMap(cfg.network).to(self.device)
-        self.critic = CriticMap(cfg.network).to(self.device)
+        width = GOAL_ENCODINGS[cfg.obs.goal_encoding]
+        self.actor = ActorMap(cfg.network, width).to(self.device)
+        self.critic = CriticMap(cfg.network, width).to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.algo.lr)

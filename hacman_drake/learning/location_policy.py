@@ -73,7 +73,7 @@ class HybridPolicy:
             motion = rng.uniform(-1.0, 1.0, size=(b, cand.shape[1], 3)).astype(np.float32)
             loc_mode = "uniform"
         else:
-            obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device)
+            obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
             q_t, m_t = self.agent.point_values(obs_t)
             q, motion = q_t.cpu().numpy(), m_t.cpu().numpy()
             loc_mode = "greedy" if mode == "greedy" else "explore"

@@ -8,7 +8,12 @@ from torch import nn
 from hacman_drake.learning.configs import NetworkConfig
 from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_plan, mlp
 
-IN_FEATURES = 4  # object mask + goal flow xyz (xyz itself enters through the SA layers)
+# Per-point input features by goal encoding (xyz itself enters through the SA layers):
+#   flow            object mask + goal flow xyz (HACMan)
+#   goal_transform  object mask + the goal transform as 7 numbers at every object point ("No Flow (Goal Pose)")
+#   goal_pc         object mask + goal label, over the observed points and the goal cloud ("No Flow (Goal PC)")
+GOAL_ENCODINGS = {"flow": 4, "goal_transform": 8, "goal_pc": 2}
+IN_FEATURES = GOAL_ENCODINGS["flow"]
 
 
 def autocast(device: torch.device, precision: str):
@@ -24,12 +29,58 @@ def point_features(flow_bn3: torch.Tensor, object_mask_bn: torch.Tensor, valid_b
     return torch.cat([object_mask_bn.to(flow_bn3.dtype).unsqueeze(-1) * v, flow], dim=-1)
 
 
+def _masked_mean(x_bnk: torch.Tensor, m_bn: torch.Tensor) -> torch.Tensor:
+    w = m_bn.to(x_bnk.dtype).unsqueeze(-1)
+    return (x_bnk * w).sum(1) / w.sum(1).clamp_min(1.0)
+
+
+def matrix_to_quaternion(R_b33: torch.Tensor) -> torch.Tensor:
+    """(B, 4) unit quaternions (w, x, y, z), w >= 0, of rotation matrices (B, 3, 3).
+
+    Shepperd's method: the largest of w, x, y, z comes from a square root, the others from
+    differences divided by it, so no component is the square root of a rounding error."""
+    m = R_b33
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    cands = torch.stack([  # each row: 4 * (w, x, y, z) * (the component that is largest)
+        torch.stack([1 + m00 + m11 + m22, m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], -1),
+        torch.stack([m[:, 2, 1] - m[:, 1, 2], 1 + m00 - m11 - m22, m[:, 0, 1] + m[:, 1, 0], m[:, 0, 2] + m[:, 2, 0]], -1),
+        torch.stack([m[:, 0, 2] - m[:, 2, 0], m[:, 0, 1] + m[:, 1, 0], 1 - m00 + m11 - m22, m[:, 1, 2] + m[:, 2, 1]], -1),
+        torch.stack([m[:, 1, 0] - m[:, 0, 1], m[:, 0, 2] + m[:, 2, 0], m[:, 1, 2] + m[:, 2, 1], 1 - m00 - m11 + m22], -1),
+    ], 1)  # (B, 4 branches, 4)
+    diag = torch.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], -1)
+    best = diag.argmax(-1)
+    q = cands[torch.arange(len(m), device=m.device), best]
+    q = q / q.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+    return torch.where(q[:, :1] < 0, -q, q)
+
+
+def goal_transform_b7(points_bn3: torch.Tensor, flow_bn3: torch.Tensor, obj_bn: torch.Tensor,
+                      scale_b: torch.Tensor) -> torch.Tensor:
+    """The goal as a 7-vector per sample: displacement of the object's centroid (scaled like the
+    positions) and the rotation as a quaternion, the rigid fit (Kabsch) of observed -> goal points.
+
+    The goal flow of a rigid object is exactly such a transform, so this carries the same goal
+    information as the flow, only not per point: the ablation the paper calls "Goal Pose"."""
+    c_b3 = _masked_mean(points_bn3, obj_bn)
+    d_b3 = _masked_mean(flow_bn3, obj_bn)
+    w = obj_bn.to(points_bn3.dtype).unsqueeze(-1)
+    p = (points_bn3 - c_b3.unsqueeze(1)) * w
+    q = (points_bn3 + flow_bn3 - (c_b3 + d_b3).unsqueeze(1)) * w
+    U, _, Vh = torch.linalg.svd(p.transpose(1, 2) @ q)
+    det = torch.det(Vh.transpose(1, 2) @ U.transpose(1, 2))
+    D = torch.diag_embed(torch.stack([torch.ones_like(det), torch.ones_like(det), det.sign()], -1))
+    R = Vh.transpose(1, 2) @ D @ U.transpose(1, 2)
+    few = obj_bn.sum(1) < 3  # too few points to fit a rotation: identity
+    R = torch.where(few.view(-1, 1, 1), torch.eye(3, dtype=R.dtype, device=R.device).expand_as(R), R)
+    return torch.cat([d_b3 / scale_b.view(-1, 1), matrix_to_quaternion(R)], -1)
+
+
 class ActorMap(nn.Module):
     """Per-point motion parameters in [-1, 1]^3 (or one vector for all points: "No Actor Map")."""
 
-    def __init__(self, cfg: NetworkConfig):
+    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES):
         super().__init__()
-        self.backbone = PointNet2Seg(IN_FEATURES, cfg.backbone)
+        self.backbone = PointNet2Seg(in_features, cfg.backbone)
         self.per_point = cfg.actor_map
         in_dim = self.backbone.out_dim if self.per_point else self.backbone.global_dim
         self.head = mlp([in_dim] + cfg.actor_mlp + [3], last_act=False)
@@ -46,9 +97,9 @@ class ActorMap(nn.Module):
 class CriticMap(nn.Module):
     """Per-point features f_i and twin heads Q_k(f_i, a_i), each an MLP over [f_i, a_i]."""
 
-    def __init__(self, cfg: NetworkConfig):
+    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES):
         super().__init__()
-        self.backbone = PointNet2Seg(IN_FEATURES, cfg.backbone)
+        self.backbone = PointNet2Seg(in_features, cfg.backbone)
         d = self.backbone.out_dim + 3
         self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
         self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
@@ -75,9 +126,23 @@ class ObsBatch:
 
     Per-point outputs live on `cols` (columns with a candidate in some sample); `candidates_bc`
     is the candidate mask on those columns and `col_of` maps a full point index to its column.
+    With `goal="goal_pc"` the goal cloud (object points moved by their flow) is appended after the
+    N observed points; it is seen by the backbone but is never a candidate, and outputs keep N.
     """
 
-    def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig, fps=None):
+    def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig, fps=None,
+                 goal: str = "flow"):
+        if goal not in GOAL_ENCODINGS:
+            raise ValueError(f"unknown goal encoding {goal!r}; known: {sorted(GOAL_ENCODINGS)}")
+        self.n_points = valid_bn.shape[1]
+        goal_label_bn = None
+        if goal == "goal_pc":
+            obj = (object_mask_bn > 0.5) & valid_bn.bool()
+            points_bn3 = torch.cat([points_bn3, points_bn3 + flow_bn3 * obj.unsqueeze(-1)], 1)
+            goal_label_bn = torch.cat([torch.zeros_like(object_mask_bn), obj.to(object_mask_bn.dtype)], 1)
+            valid_bn = torch.cat([valid_bn.bool(), obj], 1)
+            object_mask_bn = torch.cat([object_mask_bn, torch.zeros_like(object_mask_bn)], 1)
+            fps = None  # a stored plan covers the N observed points only
         self.valid_bn = valid_bn.bool()
         self.candidates_bn = self.valid_bn & (object_mask_bn > 0.5)
         n = self.valid_bn.shape[1]
@@ -88,19 +153,27 @@ class ObsBatch:
         self.col_of = torch.full((n,), -1, dtype=torch.long, device=self.valid_bn.device)
         self.col_of[self.cols] = torch.arange(len(self.cols), device=self.valid_bn.device)
         self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone, self.cols, fps)
-        self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
+        v = self.valid_bn.float().unsqueeze(-1)
+        mask_bn1 = object_mask_bn.float().unsqueeze(-1) * v
+        if goal == "flow":
+            self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
+        elif goal == "goal_transform":
+            g_b7 = goal_transform_b7(points_bn3.float(), flow_bn3.float(), self.candidates_bn, self.plan.scale_b)
+            self.x_bnc = torch.cat([mask_bn1, g_b7.unsqueeze(1) * mask_bn1], -1)
+        else:
+            self.x_bnc = torch.cat([mask_bn1, goal_label_bn.float().unsqueeze(-1) * v], -1)
 
     def to_full(self, v_bc: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
-        """Scatter per-column values (B, C', ...) back to all N points."""
-        b, n = self.valid_bn.shape
+        """Scatter per-column values (B, C', ...) back to all N observed points."""
+        b, n = self.valid_bn.shape[0], self.n_points
         out = torch.full((b, n, *v_bc.shape[2:]), fill, dtype=v_bc.dtype, device=v_bc.device)
         out[:, self.cols] = v_bc
         return out
 
     @classmethod
-    def from_arrays(cls, obs: dict, cfg: NetworkConfig, device: torch.device) -> "ObsBatch":
+    def from_arrays(cls, obs: dict, cfg: NetworkConfig, device: torch.device, goal: str = "flow") -> "ObsBatch":
         t = {k: torch.as_tensor(obs[k], device=device) for k in ("points", "flow", "object_mask", "valid")}
         fps = None
         if "fps1" in obs and "fps2" in obs:
             fps = (torch.as_tensor(obs["fps1"], device=device).long(), torch.as_tensor(obs["fps2"], device=device).long())
-        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg, fps)
+        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg, fps, goal)

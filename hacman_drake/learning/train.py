@@ -152,8 +152,9 @@ def _truncate_csv(path: Path, max_step: int) -> None:
 
 def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
     t = lambda a: torch.as_tensor(a, device=device)  # noqa: E731
-    return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device),
-                 next_obs=ObsBatch.from_arrays(s["next_obs"], cfg.network, device),
+    goal = cfg.obs.goal_encoding
+    return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device, goal),
+                 next_obs=ObsBatch.from_arrays(s["next_obs"], cfg.network, device, goal),
                  point_b=t(s["point"]), motion_b3=t(s["motion"]).float(), reward_b=t(s["reward"]).float(),
                  terminated_b=t(s["terminated"]))
 

@@ -51,8 +51,8 @@ def test_tables_have_the_papers_layout(tmp_path):
 
 
 def test_unbuilt_method_fails_before_any_trial():
-    grid = Grid(**{**TINY, "methods": ["hacman", "goal-pc"]})
-    with pytest.raises(ValueError, match="goal-pc"):
+    grid = Grid(**{**TINY, "methods": ["hacman", "regress-location"]})
+    with pytest.raises(ValueError, match="regress-location"):
         grid.check_methods_build()
 
 

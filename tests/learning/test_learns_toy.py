@@ -72,3 +72,13 @@ def test_hybrid_td3_learns_full_toy_planar(tmp_path):
     tr.run()
     col = InProcessCollector("toy-planar", 5, seed=999)
     assert summarize(run_episodes(tr.policy, col, cfg.obs, 50, np.random.default_rng(0)))["success_rate"] >= 0.9
+
+
+@pytest.mark.slow
+def test_goal_transform_ablation_learns_the_planar_toy(tmp_path):
+    """"No Flow (Goal Pose)" trains through the same learner and learns planar goals as flow does
+    (measured here: 0.00 -> 0.53 in 700 steps; flow 0.03 -> 0.50). "No Flow (Goal PC)" learns far
+    more slowly (0.07 -> 0.17 after 2000 steps, flow 1.00; learning/README.md), so it has no such check."""
+    before, after, wall = _run(tmp_path, steps=700, extra=["obs.goal_encoding=goal_transform"])
+    print(f"goal_transform: greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s")
+    assert after >= 0.3 and after > before

@@ -24,7 +24,7 @@ def _raw(rng, b=8, n=32):
             "terminated": rng.random(b) < 0.2}
 
 
-@pytest.mark.parametrize("name", ["greedy", "random-location", "no-actor-map"])
+@pytest.mark.parametrize("name", ["greedy", "random-location", "no-actor-map", "goal-pc", "goal-transform"])
 def test_built_ablations_update(tiny_cfg, name):
     cfg = apply_overrides(tiny_cfg, ABLATIONS[name])
     agent = HybridTD3(cfg)
@@ -51,7 +51,7 @@ def test_greedy_target_ignores_next_state(tiny_cfg):
     assert out["target_mean"] == pytest.approx(float(np.mean(raw["reward"])), abs=1e-6)
 
 
-@pytest.mark.parametrize("name", ["goal-pc", "goal-transform", "regress-location", "no-location"])
+@pytest.mark.parametrize("name", ["regress-location", "no-location"])
 def test_unbuilt_ablations_are_rejected(tiny_cfg, name):
     with pytest.raises(ValueError, match="not built yet"):
         apply_overrides(tiny_cfg, ABLATIONS[name])
@@ -61,3 +61,44 @@ def test_config_yaml_round_trip(tiny_cfg):
     assert config_from_dict(config_to_dict(tiny_cfg)) == tiny_cfg
     with pytest.raises(ValueError, match="unknown config key"):
         apply_overrides(tiny_cfg, ["algo.nope=1"])
+
+
+def _rigid_obs(b=2, n=24, seed=0):
+    """Object points (first half) with the flow of a known rigid motion: 90 deg about z, +3 cm x."""
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-0.05, 0.05, (b, n, 3)).astype(np.float32)
+    mask = np.zeros((b, n), np.float32)
+    mask[:, : n // 2] = 1
+    R = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]], np.float32)
+    flow = ((pts @ R.T + [0.03, 0, 0]) - pts) * mask[..., None]
+    return {"points": pts, "flow": flow.astype(np.float32), "object_mask": mask, "valid": np.ones((b, n), np.float32)}
+
+
+def test_goal_transform_encodes_the_rigid_goal_at_object_points(tiny_cfg):
+    from hacman_drake.learning.networks import GOAL_ENCODINGS
+
+    obs = _rigid_obs()
+    batch = ObsBatch.from_arrays(obs, tiny_cfg.network, torch.device("cpu"), goal="goal_transform")
+    x = batch.x_bnc
+    assert x.shape[-1] == GOAL_ENCODINGS["goal_transform"] == 8
+    obj = torch.as_tensor(obs["object_mask"]) > 0.5
+    q = x[0, 0, 4:]  # quaternion of 90 deg about z: (cos 45, 0, 0, sin 45)
+    torch.testing.assert_close(q, torch.tensor([np.sqrt(0.5), 0, 0, np.sqrt(0.5)], dtype=q.dtype), atol=1e-4, rtol=0)
+    centroid = obs["points"][0][obs["object_mask"][0] > 0.5].mean(0)
+    moved = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]]) @ centroid + [0.03, 0, 0] - centroid
+    torch.testing.assert_close(x[0, 0, 1:4] * batch.plan.scale_b[0], torch.as_tensor(moved, dtype=x.dtype), atol=1e-5, rtol=0)
+    assert torch.all(x[:, :, 1:][~obj] == 0)  # background points carry no goal
+    assert torch.allclose(x[0, obj[0], 1:], x[0, :1, 1:].expand(int(obj[0].sum()), 7))  # the same 7 numbers
+
+
+def test_goal_pc_appends_the_goal_cloud_as_non_candidates(tiny_cfg):
+    obs = _rigid_obs()
+    batch = ObsBatch.from_arrays(obs, tiny_cfg.network, torch.device("cpu"), goal="goal_pc")
+    n = obs["points"].shape[1]
+    assert batch.valid_bn.shape[1] == 2 * n and batch.x_bnc.shape[-1] == 2
+    assert not batch.candidates_bn[:, n:].any()  # goal points are never contacts
+    goal_label = batch.x_bnc[..., 1]
+    assert torch.all(goal_label[:, :n] == 0) and torch.all(goal_label[:, n:n + n // 2] == 1)
+    cfg = apply_overrides(tiny_cfg, ABLATIONS["goal-pc"])
+    q, motion = HybridTD3(cfg).point_values(batch)
+    assert q.shape == (2, n) and motion.shape == (2, n, 3)  # maps over the observed points only
