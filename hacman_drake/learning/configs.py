@@ -45,6 +45,10 @@ class NetworkConfig:
     # optimiser state, targets and losses stay fp32. fp32 is the default so configs saved before
     # this key existed (the shipped checkpoints) evaluate exactly as they were trained.
     precision: str = "fp32"
+    # "segmentation" (HACMan: per-point features from the PointNet++ segmentation backbone), or
+    # "global_query" (the appendix's extra baseline: actor and critic see the classification-style
+    # global feature and the query contact location, f_i = [g, x_i]; same hybrid action space)
+    point_features: str = "segmentation"
 
 
 @dataclass
@@ -116,6 +120,9 @@ class Config:
             raise ValueError(f"network.precision must be 'fp32' or 'bf16', got {self.network.precision!r}")
         if a.location_policy not in ("softmax", "random"):
             raise ValueError(f"algo.location_policy must be 'softmax' or 'random', got {a.location_policy!r}")
+        if self.network.point_features not in ("segmentation", "global_query"):
+            raise ValueError("network.point_features must be 'segmentation' or 'global_query', "
+                             f"got {self.network.point_features!r}")
         if o.goal_encoding not in ("flow", "goal_pc", "goal_transform"):
             raise ValueError(f"obs.goal_encoding must be flow, goal_pc or goal_transform, got {o.goal_encoding!r}")
         if a.contact_mode != "point":
@@ -221,6 +228,7 @@ ABLATIONS: dict[str, list[str]] = {
     "no-actor-map": ["network.actor_map=false"],
     "goal-pc": ["obs.goal_encoding=goal_pc"],
     "goal-transform": ["obs.goal_encoding=goal_transform"],
+    "global-query": ["network.point_features=global_query"],
     "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8"],
     "no-location": ["algo.contact_mode=none", "algo.policy_delay=8"],
 }
@@ -255,7 +263,8 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
 # a checkpoint written before a key existed may lack exactly these and nothing else.
-ADDED_LATER = frozenset({"train.overlap_collection", "network.precision"})  # absent = fp32, as trained
+# absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained
+ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features"})
 
 
 def missing_keys(data: dict[str, Any], cls: type = None, prefix: str = "") -> list[str]:

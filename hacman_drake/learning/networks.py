@@ -82,13 +82,15 @@ class ActorMap(nn.Module):
         super().__init__()
         self.backbone = PointNet2Seg(in_features, cfg.backbone)
         self.per_point = cfg.actor_map
-        in_dim = self.backbone.out_dim if self.per_point else self.backbone.global_dim
+        self.query = cfg.point_features == "global_query"
+        point_dim = self.backbone.global_dim + 3 if self.query else self.backbone.out_dim
+        in_dim = point_dim if self.per_point else self.backbone.global_dim
         self.head = mlp([in_dim] + cfg.actor_mlp + [3], last_act=False)
         self.precision = cfg.precision
 
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
         with autocast(x_bnc.device, self.precision):
-            f_bnc, g_bc = self.backbone(x_bnc, plan)
+            f_bnc, g_bc = (self.backbone.query_features if self.query else self.backbone)(x_bnc, plan)
             if self.per_point:
                 return torch.tanh(self.head(f_bnc).float())
             return torch.tanh(self.head(g_bc).float()).unsqueeze(1).expand(-1, f_bnc.shape[1], -1)
@@ -100,7 +102,8 @@ class CriticMap(nn.Module):
     def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES):
         super().__init__()
         self.backbone = PointNet2Seg(in_features, cfg.backbone)
-        d = self.backbone.out_dim + 3
+        self.query = cfg.point_features == "global_query"
+        d = (self.backbone.global_dim + 3 if self.query else self.backbone.out_dim) + 3
         self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
         self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
         self.precision = cfg.precision
@@ -109,6 +112,8 @@ class CriticMap(nn.Module):
         """Per-point features at plan.out_cols, or at `points_br` only (B, r full-point indices);
         in bf16 under bf16 precision (they only feed the Q heads)."""
         with autocast(x_bnc.device, self.precision):
+            if self.query:
+                return self.backbone.query_features(x_bnc, plan, points_br)[0]
             return self.backbone(x_bnc, plan, points_br)[0]
 
     def q(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

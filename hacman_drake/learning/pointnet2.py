@@ -321,6 +321,21 @@ class PointNet2Seg(nn.Module):
         self.out_dim = cfg.fp1_mlp[-1]
         self.global_dim = c3
 
+    def global_feature(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+        """The classification-style global feature (B, global_dim): the set abstractions only."""
+        p = plan
+        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
+        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
+        return self.sa3(x2, p.pos2_bm3, p.valid2_bm)
+
+    def query_features(self, x_bnc: torch.Tensor, plan: SamplingPlan,
+                       points_br: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """[global feature, query location] per point ("global feature + query contact location"
+        baseline): at plan.out_cols, or at `points_br`; locations in the plan's normalised frame."""
+        g_bc = self.global_feature(x_bnc, plan)
+        pos = plan.pos0_bn3[:, plan.out_cols] if points_br is None else gather_points(plan.pos0_bn3, points_br)
+        return torch.cat([g_bc.unsqueeze(1).expand(-1, pos.shape[1], -1), pos.to(g_bc.dtype)], -1), g_bc
+
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan,
                 points_br: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-point features at plan.out_cols, or only at `points_br` (B, r full-point indices):

@@ -24,7 +24,7 @@ def _raw(rng, b=8, n=32):
             "terminated": rng.random(b) < 0.2}
 
 
-@pytest.mark.parametrize("name", ["greedy", "random-location", "no-actor-map", "goal-pc", "goal-transform"])
+@pytest.mark.parametrize("name", ["greedy", "random-location", "no-actor-map", "goal-pc", "goal-transform", "global-query"])
 def test_built_ablations_update(tiny_cfg, name):
     cfg = apply_overrides(tiny_cfg, ABLATIONS[name])
     agent = HybridTD3(cfg)
@@ -102,3 +102,19 @@ def test_goal_pc_appends_the_goal_cloud_as_non_candidates(tiny_cfg):
     cfg = apply_overrides(tiny_cfg, ABLATIONS["goal-pc"])
     q, motion = HybridTD3(cfg).point_values(batch)
     assert q.shape == (2, n) and motion.shape == (2, n, 3)  # maps over the observed points only
+
+
+def test_global_query_maps_see_only_the_global_feature_and_the_location(tiny_cfg):
+    """Global feature + query location: moving one background point changes every point's Q the
+    same way a global feature would, and two points at one location get the same Q."""
+    cfg = apply_overrides(tiny_cfg, ABLATIONS["global-query"])
+    agent = HybridTD3(cfg)
+    obs = _rigid_obs(b=1)
+    obs["points"][0, 1] = obs["points"][0, 0]  # two object points at one location
+    q, motion = agent.point_values(ObsBatch.from_arrays(obs, cfg.network, torch.device("cpu")))
+    torch.testing.assert_close(q[0, 0], q[0, 1])
+    torch.testing.assert_close(motion[0, 0], motion[0, 1])
+    f = agent.critic.features(ObsBatch.from_arrays(obs, cfg.network, torch.device("cpu")).x_bnc,
+                              ObsBatch.from_arrays(obs, cfg.network, torch.device("cpu")).plan)
+    g = agent.critic.backbone.global_dim
+    assert f.shape[-1] == g + 3 and torch.allclose(f[0, :, :g], f[0, :1, :g].expand(f.shape[1], g))
