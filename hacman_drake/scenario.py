@@ -99,8 +99,21 @@ class HardwareConfig:
     command_channel: str = "HACMAN_GRIPPER_COMMAND"
     status_channel: str = "HACMAN_GRIPPER_STATUS"
     command_period: float = 0.01
+    # Staleness is judged by receive time on the station's clock (and by the sender's stamp when
+    # that is older); a stamp more than `max_clock_skew` ahead of the station's clock is rejected,
+    # so peers must stamp on the station's clock (e.g. echo the utime of the last command).
     max_image_age: float = 0.5
     max_status_age: float = 0.1
+    max_clock_skew: float = 0.05
+    # Command limits; a desired state outside any of them is not sent (the last good pose is held).
+    # Defaults sit above what the primitive executor commands (a 1 s transit peaks at 1.4 m/s,
+    # 6.3 rad/s of yaw and 14 mm / 0.13 rad per 10 ms period); lower them for a slower arm.
+    max_linear_speed: float = 2.0  # m/s, norm of the commanded translational velocity
+    max_angular_speed: float = 8.0  # rad/s, largest commanded roll/pitch/yaw rate
+    max_step_translation: float = 0.03  # m between two consecutive sent commands
+    max_step_rotation: float = 0.2  # rad, largest roll/pitch/yaw change between two sent commands
+    rpy_lower: list[float] = dc.field(default_factory=lambda: [-0.5, -0.5, -3.2])
+    rpy_upper: list[float] = dc.field(default_factory=lambda: [0.5, 0.5, 3.2])
 
 
 @dc.dataclass
