@@ -27,6 +27,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--drops", type=int, default=100, help="drop tests / stable-pose attempts (default 100)")
     imp.add_argument("--seed", type=int, default=0)
     imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
+    imp.add_argument("--workers", type=int, default=2, help="processes for the drop tests (default 2)")
+    imp.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
+                     help="progress bar on stderr (auto: when stderr is a terminal)")
     imp.add_argument("--force", action="store_true", help="replace an existing object of that name")
     imp.add_argument("--root", type=Path, default=None,
                      help="repository-like tree to write models/objects and sdf/objects into (default: this repo)")
@@ -64,7 +67,10 @@ def cmd_import(args: argparse.Namespace) -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from dataclasses import replace
 
-    from hacman_drake.objects.assets import PipelineConfig, commit_staged, stage_object, staging_root
+    from tqdm import tqdm
+
+    from hacman_drake.objects.assets import (PipelineConfig, commit_staged, remove_stale_staging, stage_object,
+                                             staging_root)
     from hacman_drake.objects.dataset import SINGLE_CUBE, object_dirs
     from hacman_drake.objects.decompose import DecomposeConfig
     from hacman_drake.objects.mesh_pipeline import MeshConfig, MeshError, load_mesh
@@ -83,20 +89,40 @@ def cmd_import(args: argparse.Namespace) -> int:
         return _fail(f"--density must be positive, got {args.density}")
     if not (args.unit_scale > 0):
         return _fail(f"--unit-scale must be positive, got {args.unit_scale}")
+    if args.drops < 1:
+        return _fail(f"--drops must be >= 1 (the drops give the stable goal poses), got {args.drops}")
+    if args.max_pieces < 1:
+        return _fail(f"--max-pieces must be >= 1, got {args.max_pieces}")
+    if args.workers < 1:
+        return _fail(f"--workers must be >= 1, got {args.workers}")
     cfg = PipelineConfig(mesh=MeshConfig(density_kg_m3=args.density),
                          decompose=DecomposeConfig(max_pieces=args.max_pieces))
     t0 = time.perf_counter()
+    for stale in remove_stale_staging(dest):
+        print(f"removed {stale} left by an import that did not finish", file=sys.stderr)
+    bar = tqdm(total=args.drops, desc="drop tests", unit="drop", file=sys.stderr,
+               disable={"auto": None, "on": False, "off": True}[args.progress])
+
+    def progress(k: int) -> None:
+        if bar.n == 0 and not getattr(bar, "_started", False):
+            bar.reset(total=args.drops)  # time the drops, not the repair and decomposition before them
+            bar._started = True
+        bar.update(k)
+
     try:
         raw = load_mesh(args.mesh)
         with staging_root(dest) as root:
             staged = stage_object(raw, name, args.category, root, cfg, cylindrical=args.cylindrical,
                                   source="imported", generator={"file": args.mesh.name},
-                                  unit_scale=args.unit_scale, drops=args.drops, drop_seed=args.seed, dest=dest)
+                                  unit_scale=args.unit_scale, drops=args.drops, drop_seed=args.seed, dest=dest,
+                                  drop_workers=args.workers, progress=progress)
             commit_staged(root, name, dest)
     except MeshError as err:
         return _fail(str(err))
     except Exception as err:  # CoACD / Drake failures: still one line, nothing written (staging removed)
         return _fail(f"{args.mesh.name}: {type(err).__name__}: {err}")
+    finally:
+        bar.close()
     m = staged.meta
     print(f"imported {name} ({args.category}): {m.convex_pieces} convex pieces ({m.decomposition}, "
           f"volume error {m.volume_error:.1%}), mass {m.mass_kg * 1000:.0f} g, extent "

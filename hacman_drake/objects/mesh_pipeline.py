@@ -42,11 +42,18 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
     if not path.is_file():
         raise MeshError(f"{path}: no such file")
     try:
-        loaded = trimesh.load(path, force="mesh", process=True)
+        # process=False: trimesh's processing silently drops non-finite vertices and their faces
+        # (a corner cut off), so finiteness is checked on the file's own vertices first.
+        loaded = trimesh.load(path, force="mesh", process=False)
     except Exception as err:  # trimesh raises many types for unreadable files
         raise MeshError(f"{path.name}: cannot be read as a mesh ({type(err).__name__}: {err})") from None
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0 or len(loaded.vertices) < 4:
         raise MeshError(f"{path.name}: the file contains no triangles")
+    bad = ~np.all(np.isfinite(loaded.vertices), axis=1)
+    if bad.any():
+        raise MeshError(f"{path.name}: {int(bad.sum())} of {len(bad)} vertices are NaN or infinite "
+                        f"(first: vertex {int(np.argmax(bad)) + 1}); fix the file")
+    loaded.process()
     return loaded
 
 
@@ -88,10 +95,15 @@ def check_units(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> None:
 
 
 def make_watertight(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> trimesh.Trimesh:
-    """Repair cheaply first (merge, drop degenerate faces, fix winding); fall back to a voxel remesh.
+    """The closed solid a real-world mesh stands for: open, non-manifold and multi-part meshes too.
 
-    manifold3d then validates the result: it only accepts closed 2-manifolds, which is exactly
-    what the mass computation and CoACD need.
+    Cheap and exact first: merge vertices, drop degenerate and duplicate faces, close every
+    boundary loop (an open can top, a missing box face, a carton's gable end) with a fan, then
+    take the union of the connected parts with manifold3d, so overlapping parts of a CAD export
+    count their shared volume once. Where a part is still not a closed 2-manifold (edges shared by
+    three faces, a zero-thickness fin, self-intersections), the whole mesh is voxelised, filled and
+    re-surfaced by manifold3d's level set. manifold3d validates the result: it only accepts closed
+    2-manifolds, which is what the mass computation and CoACD need.
     """
     mesh = mesh.copy()
     mesh.merge_vertices()
@@ -100,38 +112,137 @@ def make_watertight(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> trimes
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) < 4:
         raise MeshError(f"{name}: fewer than 4 non-degenerate triangles")
-    if not mesh.is_watertight:
-        trimesh.repair.fill_holes(mesh)
-    trimesh.repair.fix_normals(mesh)
-    if not (mesh.is_watertight and mesh.is_volume):
-        mesh = _voxel_remesh(mesh, cfg, name)
-    try:
-        m = to_manifold(mesh)
-    except Exception as err:
-        raise MeshError(f"{name}: not a manifold after repair ({err})") from None
+    # parts = faces connected across manifold edges, so a fin on a seam is a part of its own
+    with np.errstate(invalid="ignore", divide="ignore"):  # trimesh divides by a sheet's zero volume
+        split = mesh.split(only_watertight=False) if not mesh.is_watertight or mesh.body_count > 1 else [mesh]
+        split = [p if p.is_watertight else close_boundary_loops(p) for p in split]
+        parts = [_closed_part(p) for p in split]
+    if parts and all(p is not None for p in parts):
+        m = manifold3d.Manifold.batch_boolean(parts, manifold3d.OpType.Add) if len(parts) > 1 else parts[0]
+    else:
+        m = _voxel_remesh(trimesh.util.concatenate(split), cfg, name)
     if m.status() != manifold3d.Error.NoError:
         raise MeshError(f"{name}: not a closed 2-manifold after repair ({m.status().name})")
     if m.is_empty():
         raise MeshError(f"{name}: no closed solid could be recovered (open or self-intersecting surface)")
     solid = from_manifold(m)
     if solid.volume <= 0 or not solid.is_volume:
-        raise MeshError(f"{name}: zero or negative volume after repair")
+        raise MeshError(f"{name}: cannot be repaired into a closed solid (zero or negative volume after repair)")
     return solid
 
 
-def _voxel_remesh(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> trimesh.Trimesh:
-    """Watertight surface from a filled voxel grid: the Manifold (hjwdzh) idea, coarser."""
+def close_boundary_loops(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """Close each closed loop of boundary edges with a triangle fan around its centroid.
+
+    Works for holes of any size (trimesh's fill_holes only fills triangles and quads) and for
+    meshes whose faces are not consistently wound: each fan triangle runs against the edge of the
+    face it borders. Loops through a vertex where boundaries meet (more than two boundary edges)
+    are left open; the voxel fallback handles those meshes. A non-planar hole gets a tent-shaped
+    cap (a box missing two adjacent faces loses the wedge under it).
+    """
+    faces = np.asarray(mesh.faces)
+    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    boundary = directed[trimesh.grouping.group_rows(np.sort(directed, axis=1), require_count=1)]
+    if len(boundary) == 0:
+        return mesh
+    owner = {(int(u), int(v)) for u, v in boundary}  # the direction each border face runs
+    neighbours: dict[int, list[int]] = {}
+    for u, v in boundary.tolist():
+        neighbours.setdefault(u, []).append(v)
+        neighbours.setdefault(v, []).append(u)
+    verts = [np.asarray(mesh.vertices, float)]
+    new_faces = [faces]
+    n_verts = len(mesh.vertices)
+    seen: set[int] = set()
+    for start, nb in neighbours.items():
+        if start in seen or len(nb) != 2:
+            continue
+        loop, prev, u = [start], None, start
+        while True:
+            seen.add(u)
+            options = [w for w in neighbours[u] if w != prev]
+            if len(neighbours[u]) != 2 or not options:
+                loop = []
+                break
+            prev, u = u, options[0]
+            if u == start:
+                break
+            if u in seen:
+                loop = []
+                break
+            loop.append(u)
+        if len(loop) < 3:
+            continue  # an open chain (e.g. a fin's free edge) or a junction: not a simple hole
+        c = n_verts
+        verts.append(mesh.vertices[loop].mean(axis=0)[None])
+        n_verts += 1
+        for a, b in zip(loop, loop[1:] + loop[:1]):
+            new_faces.append(np.array([[b, a, c]] if (a, b) in owner else [[a, b, c]]))
+    if len(new_faces) == 1:
+        return mesh
+    out = trimesh.Trimesh(np.vstack(verts), np.vstack(new_faces), process=False)
+    out.merge_vertices()
+    return out
+
+
+def _closed_part(part: trimesh.Trimesh) -> "manifold3d.Manifold | None":
+    """One connected part as a Manifold if it is a closed, oriented 2-manifold; else None."""
+    part = part.copy()
+    trimesh.repair.fix_normals(part)
+    if not (part.is_watertight and part.is_volume):
+        return None
+    try:
+        m = to_manifold(part)
+    except Exception:  # noqa: BLE001 - manifold3d rejects it: the voxel fallback decides
+        return None
+    return m if m.status() == manifold3d.Error.NoError and not m.is_empty() else None
+
+
+def _voxel_remesh(mesh: trimesh.Trimesh, cfg: MeshConfig, name: str) -> manifold3d.Manifold:
+    """A closed surface from a filled voxel grid (the Manifold/hjwdzh idea), re-surfaced by
+    manifold3d's marching-tetrahedra level set of the lightly smoothed occupancy.
+
+    A one-voxel closing seals gaps narrower than a voxel before the interior is filled, so a
+    surface with small cracks or a non-manifold seam still gives its solid.
+    """
+    from scipy import ndimage
+
     pitch = float(mesh.extents.max()) / cfg.repair_voxels
     try:
-        vox = mesh.voxelized(pitch).fill()
-        out = vox.marching_cubes
-    except Exception as err:
-        raise MeshError(f"{name}: cannot be repaired into a closed solid ({err})") from None
-    if len(out.faces) == 0:
+        surface = mesh.voxelized(pitch)
+    except Exception as err:  # noqa: BLE001 - trimesh raises many types on broken input
+        raise MeshError(f"{name}: cannot be repaired into a closed solid ({type(err).__name__}: {err})") from None
+    pad = 3
+    occ = np.pad(np.asarray(surface.matrix, bool), pad)
+    occ = ndimage.binary_closing(occ, structure=np.ones((3, 3, 3), bool), border_value=0)
+    occ = ndimage.binary_fill_holes(occ)
+    if not occ.any():
         raise MeshError(f"{name}: cannot be repaired into a closed solid (empty voxel fill)")
-    out.apply_transform(vox.transform)
-    trimesh.repair.fix_normals(out)
-    return out
+    field = ndimage.gaussian_filter(occ.astype(np.float64), sigma=0.6) - 0.5  # > 0 inside
+    T = np.asarray(surface.transform, float)  # voxel index -> world (pitch scaling + origin)
+    origin = T[:3, 3] - pad * pitch
+    nx, ny, nz = field.shape
+    flat = field.ravel().tolist()
+
+    def sdf(x: float, y: float, z: float) -> float:  # trilinear interpolation of the field
+        fx, fy, fz = (x - origin[0]) / pitch, (y - origin[1]) / pitch, (z - origin[2]) / pitch
+        i, j, k = int(fx), int(fy), int(fz)
+        if not (0 <= i < nx - 1 and 0 <= j < ny - 1 and 0 <= k < nz - 1):
+            return -0.5
+        tx, ty, tz = fx - i, fy - j, fz - k
+        b = (i * ny + j) * nz + k
+        c00 = flat[b] * (1 - tz) + flat[b + 1] * tz
+        c01 = flat[b + nz] * (1 - tz) + flat[b + nz + 1] * tz
+        c10 = flat[b + ny * nz] * (1 - tz) + flat[b + ny * nz + 1] * tz
+        c11 = flat[b + ny * nz + nz] * (1 - tz) + flat[b + ny * nz + nz + 1] * tz
+        return (c00 * (1 - ty) + c01 * ty) * (1 - tx) + (c10 * (1 - ty) + c11 * ty) * tx
+
+    hi = origin + (np.array(field.shape) - 1) * pitch
+    bounds = [*origin.tolist(), *hi.tolist()]
+    m = manifold3d.Manifold.level_set(sdf, bounds, pitch)
+    if m.is_empty():
+        raise MeshError(f"{name}: cannot be repaired into a closed solid (empty voxel fill)")
+    return m
 
 
 def simplify(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:

@@ -9,8 +9,11 @@ the same drops, as both papers' procedures are the same experiment.
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from pydrake.geometry import AddContactMaterial, AddRigidHydroelasticProperties, Box, Convex, Mesh, ProximityProperties
@@ -135,6 +138,10 @@ class DropRig:
                 return False
         return True
 
+    def _on_table(self, p: np.ndarray) -> bool:
+        h = self.cfg.table_half_m
+        return bool(abs(p[0]) < h and abs(p[1]) < h and p[2] > -0.01)
+
     def drop(self, q_wxyz: np.ndarray, xyz: np.ndarray) -> tuple[np.ndarray, bool, float]:
         cfg, plant, ctx = self.cfg, self.plant, self.plant_context
         self.context.SetTimeStateAndParametersFrom(self.default_state)
@@ -149,35 +156,122 @@ class DropRig:
             t += cfg.check_every_s
             self.simulator.AdvanceTo(t)
             history.append(self.body.EvalPoseInWorld(ctx))
+            if not self._on_table(history[-1].translation()):
+                break  # off the table: it can only fall further, so the drop is unstable already
             if len(history) > window and self._still(history[-window - 1:]):
                 still_since = t - cfg.still_for_s
                 break
         X = self.body.EvalPoseInWorld(ctx)
         p = X.translation()
-        on_table = abs(p[0]) < cfg.table_half_m and abs(p[1]) < cfg.table_half_m and p[2] > -0.01
+        on_table = self._on_table(p)
         qw = X.rotation().ToQuaternion().wxyz()
         qw = qw if qw[0] >= 0 else -qw
         stable = still_since is not None and on_table
         return np.concatenate([qw, p]), bool(stable), float(still_since) if stable else float("nan")
 
-    def run(self, n: int, seed: int) -> DropResult:
-        rng = np.random.default_rng(seed)
-        poses, stable, times = [], [], []
-        for i in range(n):
-            q = random_quaternion(rng)
-            xy = rng.uniform(-self.cfg.xy_jitter_m, self.cfg.xy_jitter_m, 2)
-            z = self.radius_m + rng.uniform(*self.cfg.drop_clearance_m)
-            try:
-                pose, ok, ts = self.drop(q, np.array([xy[0], xy[1], z]))
-            except RuntimeError as err:  # Drake reports NaN poses as RuntimeError
-                if "non-finite" not in str(err):
-                    raise
-                raise SimulationDiverged(f"drop {i + 1}/{n} diverged (non-finite pose)") from None
-            poses.append(pose)
-            stable.append(ok)
-            times.append(ts)
-        return DropResult(np.array(poses).reshape(-1, 7), np.array(stable, bool), np.array(times))
+    def run(self, n: int, seed: int, progress: Callable[[int], None] | None = None) -> DropResult:
+        """`n` seeded drops in this process; `progress(1)` after each."""
+        starts = drop_starts(n, seed, self.cfg, self.radius_m)
+        rows = []
+        for i, start in enumerate(starts):
+            rows.append(self._drop_row(i, n, start))
+            if progress:
+                progress(1)
+        return _result(rows)
+
+    def _drop_row(self, i: int, n: int, start: np.ndarray) -> tuple[np.ndarray, bool, float]:
+        try:
+            return self.drop(start[:4], start[4:])
+        except RuntimeError as err:  # Drake reports NaN poses as RuntimeError
+            if "non-finite" not in str(err):
+                raise
+            raise SimulationDiverged(f"drop {i + 1}/{n} diverged (non-finite pose)") from None
 
 
-def drop_tests(sdf_path: Path, n: int, seed: int, cfg: DropConfig = DropConfig()) -> DropResult:
-    return DropRig(sdf_path, cfg).run(n, seed)
+def drop_starts(n: int, seed: int, cfg: DropConfig, radius_m: float) -> np.ndarray:
+    """(n, 7) release poses [qw qx qy qz x y z]: the seeded draws, fixed before any drop runs, so
+    the drops can be spread over processes and still give the same result."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for _ in range(n):
+        q = random_quaternion(rng)
+        xy = rng.uniform(-cfg.xy_jitter_m, cfg.xy_jitter_m, 2)
+        z = radius_m + rng.uniform(*cfg.drop_clearance_m)
+        rows.append(np.r_[q, xy, z])
+    return np.array(rows).reshape(-1, 7)
+
+
+def _result(rows: list[tuple[np.ndarray, bool, float]]) -> DropResult:
+    poses = np.array([r[0] for r in rows]).reshape(-1, 7)
+    return DropResult(poses, np.array([r[1] for r in rows], bool), np.array([r[2] for r in rows], float))
+
+
+_WORKER_RIGS: dict = {}  # per worker process: one rig per (sdf, config), built on its first drop
+
+
+def _warm_worker() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import pydrake.multibody.plant  # noqa: F401 - the slow import, done while the parent works
+
+
+def _worker_drop(job: tuple[str, DropConfig, int, int, np.ndarray]):
+    sdf_path, cfg, i, n, start = job
+    rig = _WORKER_RIGS.get((sdf_path, cfg))
+    if rig is None:
+        rig = _WORKER_RIGS[(sdf_path, cfg)] = DropRig(Path(sdf_path), cfg)
+    try:
+        return rig._drop_row(i, n, start)
+    except SimulationDiverged as err:
+        return err
+
+
+class DropPool:
+    """Worker processes for drop tests. Start it early: the workers' Drake import (seconds each)
+    then overlaps the mesh repair and decomposition. Spawned, so no Drake state is forked."""
+
+    def __init__(self, workers: int):
+        self.workers = int(workers)
+        self._pool = mp.get_context("spawn").Pool(self.workers, initializer=_warm_worker)
+
+    def imap(self, jobs: list):
+        return self._pool.imap(_worker_drop, jobs, chunksize=1)
+
+    def __enter__(self) -> "DropPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._pool.terminate()
+        self._pool.join()
+
+
+def run_drops(sdf_path: Path, n: int, seed: int, cfg: DropConfig = DropConfig(), workers: int = 1,
+              progress: Callable[[int], None] | None = None, rig: "DropRig | None" = None,
+              pool: DropPool | None = None) -> DropResult:
+    """`n` seeded drops, spread over `pool` (or `workers` new processes); the same result for any
+    number of processes, since every release pose is drawn before the first drop.
+
+    Drops are independent, so they parallelise perfectly; batching several drop bodies into one
+    plant does not pay here (measured on a 12-piece object: 4 bodies cost 1.2x, 16 bodies 1.9x the
+    wall time per body and simulated second of one body alone).
+    """
+    if n < 1:
+        raise ValueError(f"the number of drops must be >= 1, got {n}")
+    rig = rig or DropRig(sdf_path, cfg)
+    if pool is None and workers > 1 and n > 1:
+        with DropPool(min(workers, n)) as own:
+            return run_drops(sdf_path, n, seed, cfg, progress=progress, rig=rig, pool=own)
+    if pool is None:
+        return rig.run(n, seed, progress)
+    starts = drop_starts(n, seed, cfg, rig.radius_m)
+    rows = []
+    for row in pool.imap([(str(sdf_path), cfg, i, n, s) for i, s in enumerate(starts)]):
+        if isinstance(row, SimulationDiverged):
+            raise row
+        rows.append(row)
+        if progress:
+            progress(1)
+    return _result(rows)
+
+
+def drop_tests(sdf_path: Path, n: int, seed: int, cfg: DropConfig = DropConfig(), workers: int = 1) -> DropResult:
+    return run_drops(sdf_path, n, seed, cfg, workers)

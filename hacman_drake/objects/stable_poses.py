@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import yaml
 
 from hacman_drake import MODELS_DIR, REPO_ROOT
-from hacman_drake.objects.stability import DropConfig, DropResult, DropRig
+from hacman_drake.objects.stability import DropConfig, DropPool, DropResult, DropRig, run_drops
 
 OBJECTS_DIR = MODELS_DIR / "objects"
 META = "meta.yaml"
@@ -52,13 +53,14 @@ def repo_relative(path: Path) -> str:
 
 
 def record_drops(meta: ObjectMeta, obj_dir: Path, sdf_path: Path, n: int, seed: int,
-                 cfg: DropConfig = DropConfig()) -> DropResult:
+                 cfg: DropConfig = DropConfig(), pool: DropPool | None = None,
+                 progress: Callable[[int], None] | None = None) -> DropResult:
     """Drop the object `n` times from seeded random poses; cache stable poses and statistics.
 
     `sdf_path` is where the SDF is now (a staging folder during import); its meshes must resolve.
     """
     rig = DropRig(sdf_path, cfg)
-    result = rig.run(n, seed)
+    result = run_drops(sdf_path, n, seed, cfg, progress=progress, rig=rig, pool=pool)
     poses = result.stable_poses()
     obj_dir.mkdir(parents=True, exist_ok=True)
     np.save(obj_dir / POSES, poses.astype(np.float64))
