@@ -68,6 +68,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     from hacman_drake.envs import make_env
     from hacman_drake.viz.cloud_plot import plot_observation
+    from hacman_drake.viz.meshcat_scene import frame_bin, set_goal_ghost
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -77,13 +78,18 @@ def _demo(args: argparse.Namespace) -> int:
     name, policy = _load_policy(args.policy)  # first: a bad checkpoint fails before the scene is built
     env = make_env(args.variant, seed=args.seed, meshcat=meshcat)
     print(f"demo: variant {args.variant}, policy {name}, {args.episodes} episodes, output in {out.resolve()}")
-    recording_started = False
     successes = 0
+    written = []
     for ep in range(args.episodes):
         obs, info = env.reset(seed=args.seed + ep)
-        if not recording_started:
-            env.unwrapped.task_diagram.station.meshcat_visualizer.StartRecording(False)
-            recording_started = True
+        station = env.unwrapped.task_diagram.station
+        frame_bin(meshcat, station.scenario.bin_bounds)
+        set_goal_ghost(meshcat, station, env.unwrapped.goal_pose)
+        # One recording per episode: every reset restarts simulated time at 0, so episodes
+        # recorded into one animation would overwrite each other's frames.
+        vis = station.meshcat_visualizer
+        vis.DeleteRecording()
+        vis.StartRecording(False)
         plot_observation(obs, out / f"episode{ep}_initial_cloud.png", f"episode {ep}: initial observation, goal flow (blue), goal (green)")
         t0 = time.perf_counter()
         steps, done = 0, False
@@ -98,13 +104,17 @@ def _demo(args: argparse.Namespace) -> int:
             f"success {info['success']}{' (' + info['failure'] + ')' if info['failure'] else ''}, "
             f"{time.perf_counter() - t0:.1f} s wall"
         )
+        vis.StopRecording()
+        vis.PublishRecording()
+        page = meshcat.StaticHtml()
+        (out / f"recording_episode{ep}.html").write_text(page)
+        if ep == 0:
+            (out / "recording.html").write_text(page)
+        written.append(f"recording_episode{ep}.html")
     plot_observation(obs, out / "final_cloud.png", "final observation and remaining goal flow")
-    vis = env.unwrapped.task_diagram.station.meshcat_visualizer
-    vis.StopRecording()
-    vis.PublishRecording()
     html = out / "recording.html"
-    html.write_text(meshcat.StaticHtml())
-    print(f"success {successes}/{args.episodes}; wrote {html} and point-cloud PNGs to {out}")
+    print(f"success {successes}/{args.episodes}; wrote {html} (episode 0; {', '.join(written)} per episode; "
+          f"the goal pose is the translucent green ghost) and point-cloud PNGs to {out}")
     if args.meshcat:
         try:
             input(f"Meshcat is serving the recording at {meshcat.web_url()}; press Enter to exit.")

@@ -2,7 +2,11 @@
 
 import json
 
+from test_meshcat_scene import check_bin_framed, check_ghost
+
 from hacman_drake.cli import main
+from hacman_drake.scenario import Scenario
+from hacman_drake.viz.meshcat_scene import static_html_commands
 
 
 def test_demo_writes_recording_and_pictures(tmp_path, capsys):
@@ -11,6 +15,11 @@ def test_demo_writes_recording_and_pictures(tmp_path, capsys):
     assert "episode 0: steps" in out and "final goal distance" in out
     html = (tmp_path / "recording.html").read_text()
     assert "meshcat" in html.lower() and len(html) > 10_000
+    assert (tmp_path / "recording_episode0.html").read_text() == html
+    commands = static_html_commands(html)
+    check_bin_framed(commands, Scenario().bin_bounds)  # not the default far-away view
+    check_ghost(commands, bounds=Scenario().bin_bounds)  # the goal pose, translucent, in the bin
+    assert any(c.get("type") == "set_animation" for c in commands)  # the episode's replay
     assert (tmp_path / "episode0_initial_cloud.png").stat().st_size > 10_000
 
 
