@@ -27,7 +27,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--drops", type=int, default=100, help="drop tests / stable-pose attempts (default 100)")
     imp.add_argument("--seed", type=int, default=0)
     imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
-    imp.add_argument("--workers", type=int, default=2, help="processes for the drop tests (default 2)")
+    imp.add_argument("--workers", default="auto",
+                     help="processes for the drop tests: a number, or auto (default: the idle cores, at most 2)")
     imp.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
                      help="progress bar on stderr (auto: when stderr is a terminal)")
     imp.add_argument("--force", action="store_true", help="replace an existing object of that name")
@@ -74,6 +75,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     from hacman_drake.objects.dataset import SINGLE_CUBE, object_dirs
     from hacman_drake.objects.decompose import DecomposeConfig
     from hacman_drake.objects.mesh_pipeline import MeshConfig, MeshError, load_mesh
+    from hacman_drake.objects.stability import idle_cores
     from hacman_drake import REPO_ROOT
 
     dest = (args.root or REPO_ROOT).resolve()
@@ -93,8 +95,12 @@ def cmd_import(args: argparse.Namespace) -> int:
         return _fail(f"--drops must be >= 1 (the drops give the stable goal poses), got {args.drops}")
     if args.max_pieces < 1:
         return _fail(f"--max-pieces must be >= 1, got {args.max_pieces}")
-    if args.workers < 1:
-        return _fail(f"--workers must be >= 1, got {args.workers}")
+    if args.workers == "auto":
+        workers = idle_cores()
+    elif args.workers.isdigit() and int(args.workers) >= 1:
+        workers = int(args.workers)
+    else:
+        return _fail(f"--workers must be auto or an integer >= 1, got {args.workers!r}")
     cfg = PipelineConfig(mesh=MeshConfig(density_kg_m3=args.density),
                          decompose=DecomposeConfig(max_pieces=args.max_pieces))
     t0 = time.perf_counter()
@@ -115,7 +121,7 @@ def cmd_import(args: argparse.Namespace) -> int:
             staged = stage_object(raw, name, args.category, root, cfg, cylindrical=args.cylindrical,
                                   source="imported", generator={"file": args.mesh.name},
                                   unit_scale=args.unit_scale, drops=args.drops, drop_seed=args.seed, dest=dest,
-                                  drop_workers=args.workers, progress=progress)
+                                  drop_workers=workers, progress=progress)
             commit_staged(root, name, dest)
     except MeshError as err:
         return _fail(str(err))
@@ -127,7 +133,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     print(f"imported {name} ({args.category}): {m.convex_pieces} convex pieces ({m.decomposition}, "
           f"volume error {m.volume_error:.1%}), mass {m.mass_kg * 1000:.0f} g, extent "
           f"{' x '.join(f'{e * 100:.1f}' for e in m.extent_m)} cm, {m.drops['n'] - m.drops['unstable']} stable poses "
-          f"from {m.drops['n']} drops, {time.perf_counter() - t0:.1f} s")
+          f"from {m.drops['n']} drops, {time.perf_counter() - t0:.1f} s ({workers} drop worker{'s' * (workers > 1)})")
     print(f"  sdf: {m.sdf}")
     if m.flatness > 1.5:
         print(f"  warning: flat (extent ratio {m.flatness:.2f} > 1.5); the paper's filter would drop it")

@@ -138,6 +138,26 @@ class DropRig:
                 return False
         return True
 
+    def _cannot_settle(self, history: list[RigidTransform], t: float) -> bool:
+        """True when no stillness window ending by settle_s can pass any more.
+
+        Every window still to come contains the poses checked since settle_s - still_for_s; a
+        window passes only if all its poses are within the tolerances of its last one, so two of
+        those poses more than twice the tolerance apart (triangle inequality) rule out every one.
+        The drop's outcome is the same as running to settle_s; it is only known sooner.
+        """
+        cfg = self.cfg
+        n_tail = int(round((t - (cfg.settle_s - cfg.still_for_s)) / cfg.check_every_s)) + 1
+        if n_tail < 2:
+            return False
+        tail = history[-n_tail:]
+        ref = tail[-1]
+        for X in tail[:-1]:  # against the newest; d(a, b) > 2 tol for some pair implies this too
+            d = X.InvertAndCompose(ref)
+            if np.linalg.norm(d.translation()) > 2 * cfg.max_drift_m or d.rotation().ToAngleAxis().angle() > 2 * cfg.max_drift_rad:
+                return True
+        return False
+
     def _on_table(self, p: np.ndarray) -> bool:
         h = self.cfg.table_half_m
         return bool(abs(p[0]) < h and abs(p[1]) < h and p[2] > -0.01)
@@ -161,6 +181,8 @@ class DropRig:
             if len(history) > window and self._still(history[-window - 1:]):
                 still_since = t - cfg.still_for_s
                 break
+            if self._cannot_settle(history, t):
+                break  # no window left before settle_s can be still: unstable, known now
         X = self.body.EvalPoseInWorld(ctx)
         p = X.translation()
         on_table = self._on_table(p)
@@ -223,6 +245,15 @@ def _worker_drop(job: tuple[str, DropConfig, int, int, np.ndarray]):
         return rig._drop_row(i, n, start)
     except SimulationDiverged as err:
         return err
+
+
+def idle_cores(max_workers: int = 2) -> int:
+    """Cores not busy right now (1-minute load average), at least 1 and at most `max_workers`.
+
+    On a shared machine extra drop processes only pay when cores are idle: with the load at or
+    above the core count, two workers were slower than one (their Drake imports cost CPU too)."""
+    n = os.cpu_count() or 1
+    return max(1, min(max_workers, n, int(n - os.getloadavg()[0] + 0.5)))
 
 
 class DropPool:

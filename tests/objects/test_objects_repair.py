@@ -91,6 +91,15 @@ def test_non_finite_vertices_are_refused(tmp_path, capsys, value):
     assert list(dest.rglob("*")) == []
 
 
+@pytest.mark.parametrize("flag, value, message", [("--workers", "0", "--workers must be auto or an integer >= 1"),
+                                                  ("--max-pieces", "0", "--max-pieces must be >= 1")])
+def test_bad_worker_and_piece_counts_are_refused(tmp_path, capsys, flag, value, message):
+    src = tmp_path / "box.obj"
+    trimesh.creation.box([0.1, 0.06, 0.04]).export(src)
+    rc = main(["objects", "import", str(src), "--category", "box", "--root", str(tmp_path / "repo"), flag, value])
+    assert rc == 1 and message in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("drops", ["0", "-5"])
 def test_non_positive_drop_counts_are_refused(tmp_path, capsys, drops):
     src = tmp_path / "box.obj"

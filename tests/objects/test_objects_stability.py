@@ -118,3 +118,26 @@ def test_cube_and_a_mesh_object_rest_in_the_station():
 def test_every_object_rests_in_the_station():
     failures = _collect(_rests_in_station, 3)
     assert not failures, f"{len(failures)} objects move in the station:\n" + "\n".join(failures)
+
+
+def test_drops_ended_early_give_the_same_outcome(monkeypatch):
+    """Ending a drop once no stillness window can pass any more changes when the outcome is
+    known, not the outcome. A short settle time makes many drops
+    still moving at the deadline, so the early ending is exercised."""
+    from dataclasses import replace
+
+    from hacman_drake.objects.stability import DropConfig
+
+    (cube,) = load_object_set("single-cube")
+    cfg = replace(DropConfig(), settle_s=0.45, still_for_s=0.25)
+    rig = DropRig(cube.sdf_path, cfg)
+    calls = []
+    original = DropRig._cannot_settle
+    monkeypatch.setattr(DropRig, "_cannot_settle", lambda self, h, t: calls.append(original(self, h, t)) or calls[-1])
+    early = rig.run(10, seed=2)
+    assert any(calls), "no drop was ended early: the test does not exercise the rule"
+    monkeypatch.setattr(DropRig, "_cannot_settle", lambda self, h, t: False)
+    full = rig.run(10, seed=2)
+    assert 0 < full.stable.sum() < 10
+    np.testing.assert_array_equal(early.stable, full.stable)
+    np.testing.assert_array_equal(early.stable_poses(), full.stable_poses())
