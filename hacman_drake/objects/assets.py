@@ -39,6 +39,7 @@ class PipelineConfig:
 class Staged:
     meta: ObjectMeta
     unstable_fraction: float
+    seconds: dict = field(default_factory=dict)  # wall time per stage: repair, decompose, drops
 
 
 def staging_paths(root: Path, name: str) -> tuple[Path, Path]:
@@ -159,11 +160,15 @@ def stage_object(
     """
     if int(drops) != drops or drops < 1:
         raise ValueError(f"the number of drops must be a positive integer, got {drops}")
+    t0 = time.perf_counter()
     solid = prepare(raw, cfg.mesh, name, unit_scale)
+    seconds = {"repair": time.perf_counter() - t0}
     with ExitStack() as stack:
         # Drop workers start now, so their Drake import overlaps the (single-threaded) decomposition.
         pool = stack.enter_context(DropPool(min(drop_workers, drops))) if drop_workers > 1 and drops > 1 else None
+        t0 = time.perf_counter()
         dec = decompose(solid, cfg.decompose)
+        seconds["decompose"] = time.perf_counter() - t0
         mp = mass_properties(solid, cfg.mesh.density_kg_m3)
         obj_dir, sdf_path = staging_paths(root, name)
         obj_dir.mkdir(parents=True, exist_ok=True)
@@ -203,9 +208,11 @@ def stage_object(
         if skip_drops_if_flat is not None and flat > skip_drops_if_flat:
             meta.drops = {"n": 0, "skipped": "flat"}
             meta.save(obj_dir)
-            return Staged(meta, float("nan"))
+            return Staged(meta, float("nan"), seconds)
+        t0 = time.perf_counter()
         result = record_drops(meta, obj_dir, sdf_path, drops, drop_seed, cfg.drop, pool=pool, progress=progress)
-        return Staged(meta, result.unstable_fraction)
+        seconds["drops"] = time.perf_counter() - t0
+        return Staged(meta, result.unstable_fraction, seconds)
 
 
 def commit_staged(root: Path, name: str, dest: Path = REPO_ROOT) -> None:

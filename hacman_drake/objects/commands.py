@@ -133,7 +133,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     print(f"imported {name} ({args.category}): {m.convex_pieces} convex pieces ({m.decomposition}, "
           f"volume error {m.volume_error:.1%}), mass {m.mass_kg * 1000:.0f} g, extent "
           f"{' x '.join(f'{e * 100:.1f}' for e in m.extent_m)} cm, {m.drops['n'] - m.drops['unstable']} stable poses "
-          f"from {m.drops['n']} drops, {time.perf_counter() - t0:.1f} s ({workers} drop worker{'s' * (workers > 1)})")
+          f"from {m.drops['n']} drops, {time.perf_counter() - t0:.1f} s "
+          f"({', '.join(f'{k} {v:.1f} s' for k, v in staged.seconds.items())}; {workers} drop worker{'s' * (workers > 1)})")
     print(f"  sdf: {m.sdf}")
     if m.flatness > 1.5:
         print(f"  warning: flat (extent ratio {m.flatness:.2f} > 1.5); the paper's filter would drop it")
