@@ -193,9 +193,24 @@ class GripperCommandSender(LeafSystem):
         output.set_value(encode_command(x[:6], x[6:12], int(round(context.get_time() * 1e6))))
 
 
+def _check_limits(hw) -> None:
+    """Refuse limits that would disable a check or hold for ever, naming the key."""
+    for key in ("command_period", "max_image_age", "max_status_age", "max_linear_speed", "max_angular_speed",
+                "max_step_translation", "max_step_rotation"):
+        value = getattr(hw, key)
+        if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+            raise ValueError(f"hardware.{key} must be a positive number, got {value!r}")
+    if not (np.isfinite(hw.max_clock_skew) and hw.max_clock_skew >= 0):
+        raise ValueError(f"hardware.max_clock_skew must be >= 0, got {hw.max_clock_skew!r}")
+    lo, hi = np.asarray(hw.rpy_lower, float), np.asarray(hw.rpy_upper, float)
+    if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
+        raise ValueError(f"hardware.rpy_lower must be 3 values each below hardware.rpy_upper, got {hw.rpy_lower} / {hw.rpy_upper}")
+
+
 def MakeHardwareStationInterface(scenario: Scenario, lcm: DrakeLcmInterface | None = None):
     """The hardware station diagram (see module docstring); returns a Station with no plant."""
     hw = scenario.hardware
+    _check_limits(hw)
     lcm = lcm or DrakeLcm(hw.lcm_url)
     builder = DiagramBuilder()
     builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))

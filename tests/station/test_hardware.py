@@ -272,3 +272,14 @@ def test_images_are_judged_by_receive_time_and_future_stamps_rejected():
     assert out(f"{cam}.healthy")[0] == 1.0
     sim.AdvanceTo(root.get_time() + 1.0)  # camera silent for 1 s (> max_image_age)
     assert out(f"{cam}.healthy")[0] == 0.0 and "stale" in out(f"{cam}.diagnostics")
+
+
+@pytest.mark.parametrize("key, value", [("max_linear_speed", 0.0), ("max_step_rotation", float("nan")),
+                                        ("rpy_lower", [0.0, 0.0, 4.0]), ("max_clock_skew", -1.0)])
+def test_limits_that_would_disable_a_check_are_refused(key, value):
+    import dataclasses as dc
+
+    scenario = Scenario()
+    scenario.hardware = dc.replace(scenario.hardware, **{key: value})
+    with pytest.raises(ValueError, match=f"hardware.{key}"):
+        MakeStation(scenario, hardware=True, lcm=DrakeLcm("memq://"))
