@@ -219,9 +219,11 @@ def test_undecodable_packets_are_counted_dropped_and_the_station_keeps_running()
         good_status[: len(good_status) // 2],  # truncated
         encode_depth(np.ones((4, 4)), int(root.get_time() * 1e6)).encode(),  # wrong type on the channel
     ]
-    for i, packet in enumerate(bad_status):
-        lcm.Publish(hw.status_channel, packet)
-        lcm.Publish(hw.camera_channel_prefix + cam, b"\x00" * (7 + i))  # garbage on a camera channel
+    good_image = encode_depth(peers.depth[cam], int(root.get_time() * 1e6)).encode()
+    bad_image = [b"\x00" * 7, good_image[: len(good_image) - 100], good_status]  # garbage, truncated, wrong type
+    for status_packet, image_packet in zip(bad_status, bad_image):
+        lcm.Publish(hw.status_channel, status_packet)
+        lcm.Publish(hw.camera_channel_prefix + cam, image_packet)
         sim.AdvanceTo(root.get_time() + 0.02)  # used to raise ValueError: Decode error, for good
     assert out("gripper.bad_status_messages")[0] == 3 and out(f"{cam}.bad_messages")[0] == 3
     # The next good messages are used: the arm moved 1 cm and the status says so.
