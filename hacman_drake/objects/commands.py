@@ -27,6 +27,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--drops", type=int, default=100, help="drop tests / stable-pose attempts (default 100)")
     imp.add_argument("--seed", type=int, default=0)
     imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
+    imp.add_argument("--hull-vertices", type=int, default=48,
+                     help="cap on vertices per convex piece (contact cost; 0: no cap; default 48)")
     imp.add_argument("--workers", default="auto",
                      help="processes for the drop tests: a number, or auto (default: the idle cores, at most 2)")
     imp.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
@@ -57,6 +59,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
     pv = sub.add_parser("preview", help="render the PNG grid of the object set")
     pv.set_defaults(func=cmd_preview)
+
+
+# Import (not the checked-in build, which keeps its recorded settings): CoACD at 0.1 first.
+IMPORT_COARSE_THRESHOLD = 0.1
 
 
 def _fail(msg: str) -> int:
@@ -95,6 +101,8 @@ def cmd_import(args: argparse.Namespace) -> int:
         return _fail(f"--drops must be >= 1 (the drops give the stable goal poses), got {args.drops}")
     if args.max_pieces < 1:
         return _fail(f"--max-pieces must be >= 1, got {args.max_pieces}")
+    if args.hull_vertices != 0 and args.hull_vertices < 8:
+        return _fail(f"--hull-vertices must be 0 (no cap) or >= 8, got {args.hull_vertices}")
     if args.workers == "auto":
         workers = idle_cores()
     elif args.workers.isdigit() and int(args.workers) >= 1:
@@ -102,7 +110,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     else:
         return _fail(f"--workers must be auto or an integer >= 1, got {args.workers!r}")
     cfg = PipelineConfig(mesh=MeshConfig(density_kg_m3=args.density),
-                         decompose=DecomposeConfig(max_pieces=args.max_pieces))
+                         decompose=DecomposeConfig(max_pieces=args.max_pieces, coarse_threshold=IMPORT_COARSE_THRESHOLD,
+                                                   max_hull_vertices=args.hull_vertices or None))
     t0 = time.perf_counter()
     for stale in remove_stale_staging(dest):
         print(f"removed {stale} left by an import that did not finish", file=sys.stderr)

@@ -25,6 +25,14 @@ class DecomposeConfig:
     mcts_iterations: int = 100
     convex_tolerance: float = 1e-3  # hull volume excess below which the mesh counts as convex
     weld_m: float = 2.5e-4  # hull vertices are snapped to this grid: Drake rejects sliver faces
+    # Cap on vertices per convex piece (CoACD's decimation); None keeps CoACD's hulls as they are.
+    # Contact cost grows with hull faces: on a 12-capsule compound, hulls of 84-155 vertices cost
+    # 970 ms per simulated second of a drop, capped at 48 vertices 303 ms.
+    max_hull_vertices: int | None = None
+    # Run CoACD at this coarser threshold first; keep that result if it already uses all
+    # max_pieces (a finer threshold would split more only to merge back to the cap, at up to 3x
+    # the time), else decompose again at `threshold`. None: only `threshold`.
+    coarse_threshold: float | None = None
     seed: int = 0
 
 
@@ -60,15 +68,24 @@ def decompose(mesh: trimesh.Trimesh, cfg: DecomposeConfig) -> Decomposition:
         hull = clean_hull(mesh.vertices, cfg.weld_m)
         return Decomposition([hull], abs(hull.volume - mesh.volume) / mesh.volume, "convex")
     coacd.set_log_level("error")
+    if cfg.coarse_threshold is not None and cfg.coarse_threshold > cfg.threshold:
+        coarse = _coacd(mesh, cfg, cfg.coarse_threshold)
+        if len(coarse.pieces) >= cfg.max_pieces:
+            return coarse
+    return _coacd(mesh, cfg, cfg.threshold)
+
+
+def _coacd(mesh: trimesh.Trimesh, cfg: DecomposeConfig, threshold: float) -> Decomposition:
     parts = coacd.run_coacd(
         coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)),
-        threshold=cfg.threshold,
+        threshold=threshold,
         max_convex_hull=cfg.max_pieces,
         preprocess_mode="off",  # the input is already a checked closed manifold
         preprocess_resolution=cfg.preprocess_resolution,
         resolution=cfg.resolution,
         mcts_iterations=cfg.mcts_iterations,
         seed=cfg.seed,
+        **({"decimate": True, "max_ch_vertex": cfg.max_hull_vertices} if cfg.max_hull_vertices else {}),
     )
     pieces = []
     for verts, faces in parts:
