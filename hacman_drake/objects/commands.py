@@ -29,8 +29,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
     imp.add_argument("--hull-vertices", type=int, default=48,
                      help="cap on vertices per convex piece (contact cost; 0: no cap; default 48)")
-    imp.add_argument("--workers", default="auto",
-                     help="processes for the drop tests: a number, or auto (default: the idle cores, at most 2)")
+    imp.add_argument("--workers", default="2",
+                     help="processes for the drop tests: a number, or auto (the idle cores, at most 2); default 2")
     imp.add_argument("--progress", choices=["auto", "on", "off"], default="auto",
                      help="progress bar on stderr (auto: when stderr is a terminal)")
     imp.add_argument("--force", action="store_true", help="replace an existing object of that name")
