@@ -12,6 +12,9 @@ import sys
 import time
 from pathlib import Path
 
+# Import (not the checked-in build, which keeps its recorded settings): CoACD at 0.1 first.
+IMPORT_COARSE_THRESHOLD = 0.1
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("objects", help="object set: import meshes, build the procedural set, list")
@@ -27,6 +30,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     imp.add_argument("--drops", type=int, default=100, help="drop tests / stable-pose attempts (default 100)")
     imp.add_argument("--seed", type=int, default=0)
     imp.add_argument("--max-pieces", type=int, default=12, help="cap on convex pieces (contact cost)")
+    imp.add_argument("--coarse-threshold", type=float, default=IMPORT_COARSE_THRESHOLD,
+                     help="CoACD at this threshold first, kept if it fills --max-pieces (0: only the fine 0.04; "
+                          "faster on complex shapes, sometimes a larger volume error)")
     imp.add_argument("--hull-vertices", type=int, default=48,
                      help="cap on vertices per convex piece (contact cost; 0: no cap; default 48)")
     imp.add_argument("--workers", default="2",
@@ -59,10 +65,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
     pv = sub.add_parser("preview", help="render the PNG grid of the object set")
     pv.set_defaults(func=cmd_preview)
-
-
-# Import (not the checked-in build, which keeps its recorded settings): CoACD at 0.1 first.
-IMPORT_COARSE_THRESHOLD = 0.1
 
 
 def _fail(msg: str) -> int:
@@ -101,6 +103,8 @@ def cmd_import(args: argparse.Namespace) -> int:
         return _fail(f"--drops must be >= 1 (the drops give the stable goal poses), got {args.drops}")
     if args.max_pieces < 1:
         return _fail(f"--max-pieces must be >= 1, got {args.max_pieces}")
+    if not (args.coarse_threshold == 0 or 0.04 < args.coarse_threshold < 1):
+        return _fail(f"--coarse-threshold must be 0 (off) or in (0.04, 1), got {args.coarse_threshold}")
     if args.hull_vertices != 0 and args.hull_vertices < 8:
         return _fail(f"--hull-vertices must be 0 (no cap) or >= 8, got {args.hull_vertices}")
     if args.workers == "auto":
@@ -110,7 +114,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     else:
         return _fail(f"--workers must be auto or an integer >= 1, got {args.workers!r}")
     cfg = PipelineConfig(mesh=MeshConfig(density_kg_m3=args.density),
-                         decompose=DecomposeConfig(max_pieces=args.max_pieces, coarse_threshold=IMPORT_COARSE_THRESHOLD,
+                         decompose=DecomposeConfig(max_pieces=args.max_pieces, coarse_threshold=args.coarse_threshold or None,
                                                    max_hull_vertices=args.hull_vertices or None))
     t0 = time.perf_counter()
     for stale in remove_stale_staging(dest):

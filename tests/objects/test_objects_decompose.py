@@ -53,3 +53,24 @@ def test_checked_in_pieces_are_convex_and_within_recorded_volume_error():
         err = abs(union_volume(pieces) - visual.volume) / visual.volume
         assert err < 0.2, (name, err)  # thin-walled mugs/bowls are the worst at a 12-piece cap
         assert flatness(visual) <= 1.5 + 1e-6 or spec.split == "imported", name
+
+
+def test_coarse_first_and_hull_cap():
+    """Coarse CoACD is kept only when it fills the piece cap; hulls respect the vertex cap."""
+    import trimesh
+
+    from hacman_drake.objects.decompose import DecomposeConfig, decompose
+
+    a = trimesh.creation.box([0.08, 0.03, 0.02])
+    b = trimesh.creation.box([0.02, 0.03, 0.06])
+    b.apply_translation([-0.03, 0, 0.02])
+    ell = trimesh.boolean.union([a, b], engine="manifold")  # needs 2 pieces: under the cap of 12
+    fine, coarse_first = decompose(ell, DecomposeConfig()), decompose(ell, DecomposeConfig(coarse_threshold=0.1))
+    assert len(fine.pieces) < 12
+    assert [p.vertices.tolist() for p in fine.pieces] == [p.vertices.tolist() for p in coarse_first.pieces]
+    c1 = trimesh.creation.capsule(height=0.06, radius=0.012, count=[24, 24])
+    c2 = c1.copy()
+    c2.apply_transform(trimesh.transformations.rotation_matrix(1.2, [1, 0, 0]))
+    cross = trimesh.boolean.union([c1, c2], engine="manifold")
+    capped = decompose(cross, DecomposeConfig(max_pieces=2, coarse_threshold=0.1, max_hull_vertices=16))
+    assert len(capped.pieces) == 2 and max(len(p.vertices) for p in capped.pieces) <= 16
