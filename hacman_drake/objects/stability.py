@@ -250,8 +250,8 @@ def _worker_drop(job: tuple[str, DropConfig, int, int, np.ndarray]):
 def idle_cores(max_workers: int = 2) -> int:
     """Cores not busy right now (1-minute load average), at least 1 and at most `max_workers`.
 
-    On a shared machine extra drop processes only pay when cores are idle: with the load at or
-    above the core count, two workers were slower than one (their Drake imports cost CPU too)."""
+    For `--workers auto`: on a shared machine extra drop processes pay only while cores are free
+    (measured once at load 7 on 2 cores: two workers 70 s, one 40 s; at load 3, two were faster)."""
     n = os.cpu_count() or 1
     return max(1, min(max_workers, n, int(n - os.getloadavg()[0] + 0.5)))
 
