@@ -40,7 +40,8 @@ class Observation:
         return out
 
     def copy(self) -> "Observation":
-        return Observation(*(None if a is None else a.copy() for a in dc.astuple(self)))
+        arrays = (getattr(self, f.name) for f in dc.fields(self))  # dc.astuple would deep-copy first
+        return Observation(*(None if a is None else a.copy() for a in arrays))
 
     def with_flow(self, flow_n3: np.ndarray) -> "Observation":
         return dc.replace(self, flow_n3=flow_n3)
