@@ -54,15 +54,14 @@ class CameraFrame:
         return self.X_WC[:3, 3]
 
 
-def depth_to_points(frame: CameraFrame, max_depth: float, keep_hw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Back-project valid depth pixels (only where `keep_hw`, if given).
-
-    Returns (points_W_m3, flat pixel indices of those points).
-    """
-    depth = np.asarray(frame.depth_hw, dtype=np.float32).reshape(frame.depth_hw.shape[0], -1)
-    h, w = depth.shape
+def _lift(frame: CameraFrame, max_depth: float, keep_hw: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """World coordinates (3, M: one contiguous row per axis, cheap to crop) of the valid depth
+    pixels (only where `keep_hw`, if given), and their flat pixel indices."""
+    depth = np.asarray(frame.depth_hw, dtype=np.float32)
+    h = depth.shape[0]
     flat = depth.reshape(-1)
-    ok = np.isfinite(flat) & (flat > 0.0) & (flat < max_depth)
+    w = len(flat) // h
+    ok = (flat > 0.0) & (flat < max_depth)  # NaN and +-inf compare False: no isfinite pass needed
     if keep_hw is not None:
         ok &= keep_hw.reshape(-1)
     idx = np.flatnonzero(ok)
@@ -71,26 +70,71 @@ def depth_to_points(frame: CameraFrame, max_depth: float, keep_hw: np.ndarray | 
     K = frame.K
     x = (u - K[0, 2]) * z / K[0, 0]
     y = (v - K[1, 2]) * z / K[1, 1]
-    p_C = np.stack([x, y, z], axis=1)
-    p_W = p_C @ frame.X_WC[:3, :3].T + frame.X_WC[:3, 3]
+    R, t = frame.X_WC[:3, :3], frame.X_WC[:3, 3]
+    p_W = np.empty((3, len(idx)))
+    for i in range(3):
+        np.multiply(x, R[i, 0], out=p_W[i])
+        p_W[i] += R[i, 1] * y
+        p_W[i] += R[i, 2] * z
+        p_W[i] += t[i]
     return p_W, idx
+
+
+def depth_to_points(frame: CameraFrame, max_depth: float, keep_hw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project valid depth pixels (only where `keep_hw`, if given).
+
+    Returns (points_W_m3, flat pixel indices of those points).
+    """
+    p_W, idx = _lift(frame, max_depth, keep_hw)
+    return p_W.T.copy(), idx
+
+
+def _in_box(p_W_3m: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Boolean mask of the columns of a (3, M) array inside an axis-aligned box."""
+    inside = (p_W_3m[0] >= lower[0]) & (p_W_3m[0] <= upper[0])
+    for i in (1, 2):
+        inside &= p_W_3m[i] >= lower[i]
+        inside &= p_W_3m[i] <= upper[i]
+    return inside
+
+
+# A voxel grid this many times larger than the point count is still cheaper to index densely
+# (bincount) than to sort (np.unique); beyond it, sort.
+_DENSE_GRID_FACTOR = 64
 
 
 def voxel_downsample(points_m3: np.ndarray, voxel: float, tags_m: np.ndarray | None = None):
     """Average the points of each voxel; a voxel keeps the tag (e.g. camera index) of its first point.
 
-    Deterministic (sorted voxel keys), unlike a hash-map downsample whose order depends on insertion.
+    Deterministic: voxels come out in ascending key order (x, then y, then z cell), each averaged
+    in point order, unlike a hash-map downsample whose order depends on insertion. Dense grids
+    are indexed with bincount (no sort), sparse ones fall back to np.unique; both give the same.
     Cells are centred on multiples of the voxel size, so the table plane z = 0 lies mid-cell: a
     cell boundary there would split the floor into two layers on the slightest depth noise.
     """
-    if len(points_m3) == 0:
+    n = len(points_m3)
+    if n == 0:
         return points_m3.reshape(0, 3), (None if tags_m is None else tags_m[:0])
     cells = np.floor(points_m3 / voxel + 0.5).astype(np.int64)
     cells -= cells.min(axis=0)
     dims = cells.max(axis=0) + 1
-    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel: 1-D unique is fast
-    _, first, inverse, counts = np.unique(keys, return_index=True, return_inverse=True, return_counts=True)
-    centres = np.stack([np.bincount(inverse, weights=points_m3[:, k]) for k in range(3)], axis=1) / counts[:, None]
+    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel
+    n_cells = int(dims[0] * dims[1] * dims[2])
+    if n_cells <= _DENSE_GRID_FACTOR * n:
+        counts = np.bincount(keys, minlength=n_cells)
+        occupied = np.flatnonzero(counts)
+        slot = np.empty(n_cells, np.intp)
+        slot[occupied] = np.arange(len(occupied))
+        inverse = slot[keys]
+        counts = counts[occupied]
+        first = None
+        if tags_m is not None:
+            first = np.full(len(occupied), n, np.intp)
+            np.minimum.at(first, inverse, np.arange(n))
+    else:
+        _, first, inverse, counts = np.unique(keys, return_index=True, return_inverse=True, return_counts=True)
+    m = len(counts)
+    centres = np.stack([np.bincount(inverse, weights=points_m3[:, k], minlength=m) for k in range(3)], axis=1) / counts[:, None]
     return centres, (None if tags_m is None else tags_m[first])
 
 
@@ -135,7 +179,7 @@ def object_region_box(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray,
 
 def crop_box(points_m3: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Boolean mask of the points inside an axis-aligned box."""
-    return np.all((points_m3 >= lower) & (points_m3 <= upper), axis=1)
+    return _in_box(np.asarray(points_m3).T, lower, upper)
 
 
 @dc.dataclass
@@ -161,29 +205,30 @@ def segment_and_downsample(
     labels, the points inside `object_region` (the bin interior above the table, as on hardware).
     """
     obj_pts, obj_cam, bg_pts = [], [], []
+    labels = None if object_labels is None else np.array(sorted(object_labels))
     for cam_index, frame in enumerate(frames):
         keep_hw = None
-        if object_labels is not None:
+        if labels is not None:
             if frame.label_hw is None:
                 raise ValueError("label segmentation needs label images")
             label_hw = np.asarray(frame.label_hw).reshape(frame.depth_hw.shape[:2])
-            object_hw = np.isin(label_hw, list(object_labels))
+            object_hw = label_hw == labels[0] if len(labels) == 1 else np.isin(label_hw, labels)
             s = config.background_pixel_stride
             keep_hw = object_hw.copy()
             keep_hw[::s, ::s] = True
-        p_W, idx = depth_to_points(frame, config.max_depth, keep_hw)
-        inside = crop_box(p_W, workspace_lower, workspace_upper)
-        if object_labels is not None:
+        p_W, idx = _lift(frame, config.max_depth, keep_hw)
+        if labels is not None:
             is_obj = object_hw.reshape(-1)[idx]
         elif object_region is not None:
-            is_obj = crop_box(p_W, *object_region)
+            is_obj = _in_box(p_W, *object_region)
         else:
             raise ValueError("give object_labels or object_region to segment the object")
-        obj_pts.append(p_W[is_obj])
+        background = _in_box(p_W, workspace_lower, workspace_upper) & ~is_obj
+        obj_pts.append(p_W[:, is_obj])
         obj_cam.append(np.full(int(is_obj.sum()), cam_index))
-        bg_pts.append(p_W[inside & ~is_obj])
-    obj_m3, cam_m = voxel_downsample(np.concatenate(obj_pts), config.object_voxel, np.concatenate(obj_cam))
-    bg_m3, _ = voxel_downsample(np.concatenate(bg_pts), config.background_voxel)
+        bg_pts.append(p_W[:, background])
+    obj_m3, cam_m = voxel_downsample(np.concatenate(obj_pts, axis=1).T, config.object_voxel, np.concatenate(obj_cam))
+    bg_m3, _ = voxel_downsample(np.concatenate(bg_pts, axis=1).T, config.background_voxel)
     cam_positions = np.array([f.position_W for f in frames])
     normals = estimate_normals(obj_m3, cam_positions[cam_m] if len(obj_m3) else obj_m3, config.normal_radius, config.normal_max_nn)
     return SegmentedCloud(obj_m3, normals, bg_m3)

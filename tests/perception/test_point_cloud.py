@@ -83,3 +83,24 @@ def test_observation_noise_options_are_seeded_and_bounded():
     obs.valid_n[:4] = 1.0
     noisy = add_point_noise(obs.copy(), 0.01, np.random.default_rng(1))
     assert np.all(noisy.points_n3[4:] == 0) and 0.001 < np.abs(noisy.points_n3[:4]).mean() < 0.03
+
+
+def _voxel_reference(points, voxel, tags):
+    """The sort-based downsample (np.unique over 3-D cells) that voxel_downsample must reproduce."""
+    cells = np.floor(points / voxel + 0.5).astype(np.int64)
+    _, first, inverse, counts = np.unique(cells, axis=0, return_index=True, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    centres = np.stack([np.bincount(inverse, weights=points[:, k]) for k in range(3)], axis=1) / counts[:, None]
+    return centres, tags[first]
+
+
+def test_voxel_downsample_dense_and_sparse_grids_match_the_sort_based_reference():
+    rng = np.random.default_rng(3)
+    compact = rng.normal(0.0, 0.02, size=(5000, 3))  # few cells per point: the bincount path
+    sparse = np.r_[compact[:50], [[3.0, -2.0, 1.0]]]  # a far outlier makes the grid huge: the sort path
+    for pts in (compact, sparse):
+        tags = rng.integers(0, 3, len(pts))
+        got, got_tags = voxel_downsample(pts, VOXEL, tags)
+        want, want_tags = _voxel_reference(pts, VOXEL, tags)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(got_tags, want_tags)
