@@ -7,6 +7,7 @@ Drake's typed loader (`yaml_load_typed`), so an experiment is a YAML file, not c
 # No `from __future__ import annotations`: Drake's typed YAML loader reads real field types.
 
 import dataclasses as dc
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -126,6 +127,9 @@ class Scenario:
     gripper_sdf: str = str(SDF_DIR / "gripper.sdf")
     object_sdf: str = str(SDF_DIR / "objects" / "cube.sdf")
     gripper_gains: GripperGains = dc.field(default_factory=GripperGains)
+    # Hunt-Crossley dissipation (s/m) for the object's collision geometry, replacing its SDF's value
+    # (None keeps the SDF's). See _DEFAULT_OBJECT_DISSIPATION for why the default is not the SDF's 3 s/m.
+    object_dissipation: typing.Optional[float] = None
     # Gripper home: fingertip position (x, y, z) and roll, pitch, yaw; above the cameras' view.
     gripper_home: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.75, 0.0, 0.0, 0.0])
     cameras: list[CameraSpec] = dc.field(default_factory=_default_cameras)

@@ -140,6 +140,10 @@ class _Plan:
             raise AttributeError(f"the plan has no field {name!r}")
 
 
+_WAITING = frozenset({int(Phase.PRECONTACT_REQUEST), int(Phase.HOME_REQUEST)})
+_MOTION = frozenset({int(Phase.APPROACH), int(Phase.PUSH), int(Phase.RETREAT), int(Phase.TRANSIT_IN), int(Phase.TRANSIT_OUT)})
+
+
 class PrimitiveExecutor(LeafSystem):
     """Inputs: `command` (PrimitiveCommand or None). Outputs: `desired_state` (12, to the controller)
     and `status` (ExecutorStatus as a 5-vector: phase, idle, executed, command_id, phase_end_time).
@@ -263,37 +267,49 @@ class PrimitiveExecutor(LeafSystem):
         self._segment(plan, phase, t, 0.5 * self._config.transit_duration, start6, over)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        cfg = self._config
-        plan = _Plan(discrete_state.get_mutable_vector(self._plan).get_mutable_value())
-        desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
-        t = context.get_time()
-        phase = plan.phase
+        # Runs every control period inside AdvanceTo, so the hot path (an interpolated motion
+        # segment, or a phase that waits) reads the plan vector by index, without the _Plan view
+        # or numpy helpers; it computes exactly what the readable version below it would.
+        v = discrete_state.get_mutable_vector(self._plan).get_mutable_value()
+        phase = int(v[0])
         if phase == Phase.IDLE:
-            cmd = self._command_port.Eval(context)
-            if cmd is not None and int(cmd.command_id) != int(plan.command_id):
-                plan.command_id = cmd.command_id
-                plan.contact = cmd.contact_W
-                n = np.asarray(cmd.normal_W, float)
-                plan.normal = n / max(np.linalg.norm(n), 1e-9)
-                plan.motion = np.clip(cmd.motion, -1.0, 1.0)
-                plan.executed = 0.0
-                plan.pushes = 0
-                if cfg.precontact_mode == "move":
-                    plan.executed = 1.0
-                    self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), self._precontact_pose(plan))
-                else:
-                    self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
+            self._take_command(context, _Plan(v), discrete_state)
             return
-        if phase in (Phase.PRECONTACT_REQUEST, Phase.HOME_REQUEST):
+        if phase in _WAITING:
             return  # the driver moves us on
-        if t + 1e-9 >= plan.t1:
-            self._advance(plan, phase, t)
-            phase = plan.phase
-        if phase in (Phase.APPROACH, Phase.PUSH, Phase.RETREAT, Phase.TRANSIT_IN, Phase.TRANSIT_OUT):
-            duration = max(plan.t1 - plan.t0, 1e-9)
-            s = np.clip((t + cfg.update_period - plan.t0) / duration, 0.0, 1.0)
-            velocity = (plan.end - plan.start) / duration if s < 1.0 else np.zeros(6)
-            desired[:] = np.r_[plan.start + s * (plan.end - plan.start), velocity]
+        t = context.get_time()
+        if t + 1e-9 >= v[2]:  # plan.t1: the segment is over
+            self._advance(_Plan(v), Phase(phase), t)
+            phase = int(v[0])
+        if phase in _MOTION:
+            t0, t1 = v[1], v[2]
+            duration = max(t1 - t0, 1e-9)
+            s = (t + self._config.update_period - t0) / duration
+            s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
+            start, delta = v[6:12], v[12:18] - v[6:12]
+            desired = discrete_state.get_mutable_vector(self._desired).get_mutable_value()
+            desired[:6] = start + s * delta
+            desired[6:] = delta / duration if s < 1.0 else 0.0
+
+    def _take_command(self, context: Context, plan: _Plan, discrete_state: DiscreteValues) -> None:
+        """IDLE: latch a command whose id is new."""
+        cmd = self._command_port.Eval(context)
+        if cmd is None or int(cmd.command_id) == int(plan.command_id):
+            return
+        plan.command_id = cmd.command_id
+        plan.contact = cmd.contact_W
+        n = np.asarray(cmd.normal_W, float)
+        plan.normal = n / max(np.linalg.norm(n), 1e-9)
+        plan.motion = np.clip(cmd.motion, -1.0, 1.0)
+        plan.executed = 0.0
+        plan.pushes = 0
+        t = context.get_time()
+        if self._config.precontact_mode == "move":
+            plan.executed = 1.0
+            desired = discrete_state.get_mutable_vector(self._desired).get_value()
+            self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), self._precontact_pose(plan))
+        else:
+            self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
 
     def _advance(self, plan: _Plan, phase: Phase, t: float) -> None:
         cfg = self._config

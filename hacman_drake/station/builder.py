@@ -17,9 +17,11 @@ from pydrake.geometry import (
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    ProximityProperties,
     RenderCameraCore,
     RenderEngineVtkParams,
     Role,
+    RoleAssign,
     SceneGraph,
 )
 from pydrake.math import RigidTransform
@@ -53,6 +55,15 @@ def _single_body(plant: MultibodyPlant, instance: ModelInstanceIndex, path: str)
     if len(bodies) != 1:
         raise StationError(f"object model {path} must have exactly one link, found {len(bodies)}")
     return plant.get_body(bodies[0])
+
+
+def _set_dissipation(plant: MultibodyPlant, scene_graph: SceneGraph, body: Body, dissipation: float) -> None:
+    """Replace the Hunt-Crossley dissipation (s/m) of every collision geometry of `body`."""
+    inspector = scene_graph.model_inspector()
+    for geometry_id in plant.GetCollisionGeometriesForBody(body):
+        props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
+        props.UpdateProperty("material", "hunt_crossley_dissipation", float(dissipation))
+        scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
 def add_camera(builder: DiagramBuilder, scene_graph: SceneGraph, spec: CameraSpec) -> RgbdSensor:
@@ -100,6 +111,8 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     gripper = _add_model(parser, scenario.gripper_sdf, "gripper")
     obj = _add_model(parser, scenario.object_sdf, "object")
     object_body = _single_body(plant, obj, scenario.object_sdf)
+    if scenario.object_dissipation is not None:
+        _set_dissipation(plant, scene_graph, object_body, scenario.object_dissipation)
     plant.mutable_gravity_field().set_gravity_vector(scenario.gravity)
     plant.Finalize()
 
