@@ -1,7 +1,7 @@
 """How far objects creep from their recorded stable poses in the station, per plant setting.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/bench_rest_drift.py [--approx lagged] [--time-step 0.01]
-        [--objects all|every] [--lift 0.0] [--seconds 1.0]
+        [--objects all|every] [--lift 0.0] [--seconds 1.0] [--dissipation D|sdf]
 
 Each object is placed at three of its stable poses (spread over the list), optionally lifted by
 `--lift` metres, simulated for `--seconds` in the full station (gripper parked at home), and the
@@ -32,11 +32,15 @@ def main() -> None:
     ap.add_argument("--lift", type=float, default=0.0)
     ap.add_argument("--seconds", type=float, default=1.0)
     ap.add_argument("--threshold", type=float, default=0.005)
+    ap.add_argument("--dissipation", default=None,
+                    help="object Hunt-Crossley dissipation (s/m); 'sdf' keeps the SDF's; default: the scenario's")
     args = ap.parse_args()
     specs = [load_spec(n) for n in object_dirs()] if args.objects == "every" else load_object_set(args.objects)
     bad, wall = [], 0.0
     for spec in specs:
         sc = Scenario(object_sdf=str(spec.sdf_path))
+        if args.dissipation is not None:
+            sc.object_dissipation = None if args.dissipation == "sdf" else float(args.dissipation)
         sc.plant_config.time_step = args.time_step
         sc.plant_config.discrete_contact_approximation = args.approx
         st = MakeStation(sc)
@@ -61,7 +65,8 @@ def main() -> None:
             worst = max(worst, float(np.linalg.norm(X1[:3, 3] - X[:3, 3])))
         if worst > args.threshold:
             bad.append(f"{spec.name} {1000 * worst:.1f} mm")
-    print(f"{args.approx} {1000 * args.time_step:.0f} ms, lift {1000 * args.lift:.1f} mm, {args.seconds:.1f} s: "
+    d = "SDF's" if sc.object_dissipation is None else f"{sc.object_dissipation:g} s/m"
+    print(f"{args.approx} {1000 * args.time_step:.0f} ms, object dissipation {d}, lift {1000 * args.lift:.1f} mm, {args.seconds:.1f} s: "
           f"{len(bad)} of {len(specs)} objects moved > {1000 * args.threshold:.0f} mm; "
           f"{wall / (3 * len(specs) * args.seconds):.3f} s wall per simulated second")
     for b in bad:

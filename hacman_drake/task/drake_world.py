@@ -82,7 +82,16 @@ class DrakeTaskWorld:
 
     # -- the task's TaskWorld -----------------------------------------------------------------------
     def restore_initial(self) -> None:
-        self.root.SetTimeStateAndParametersFrom(self._initial)
+        """Time and state only: parameters never change during an episode (the sampling seed is set
+        after this), and copying them would clone SceneGraph's geometry state with its render
+        engine, whose VTK pipelines then rebuild on the next render (~30 ms per reset)."""
+        root, initial = self.root, self._initial
+        root.SetTime(initial.get_time())
+        root.get_mutable_discrete_state().SetFrom(initial.get_discrete_state())
+        if root.num_abstract_states():
+            root.get_mutable_abstract_state().SetFrom(initial.get_abstract_state())
+        if root.num_continuous_states():
+            root.get_mutable_continuous_state().SetFrom(initial.get_continuous_state())
         self._clear_inputs()
 
     def set_sampling_seed(self, seed: int) -> None:
