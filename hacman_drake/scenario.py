@@ -127,9 +127,14 @@ class Scenario:
     gripper_sdf: str = str(SDF_DIR / "gripper.sdf")
     object_sdf: str = str(SDF_DIR / "objects" / "cube.sdf")
     gripper_gains: GripperGains = dc.field(default_factory=GripperGains)
-    # Hunt-Crossley dissipation (s/m) for the object's collision geometry, replacing its SDF's value
-    # (None keeps the SDF's). See _DEFAULT_OBJECT_DISSIPATION for why the default is not the SDF's 3 s/m.
-    object_dissipation: typing.Optional[float] = None
+    # Hunt-Crossley dissipation (s/m) of the object's collision geometry, replacing its SDF's value
+    # (None keeps the SDF's 3 s/m). At the 10 ms lagged step an object landing on an edge is
+    # damped far less than the material says: a cube tilted 0.2-0.5 rad still rocks after 1 s
+    # (it settles in 0.17-0.27 s at 2 ms), 12 of 70 objects dropped from 0.5 mm creep > 5 mm, and
+    # the settle phase often runs its full 0.5 s. 10 s/m at 10 ms settles the tilted cube in
+    # 0.13-0.31 s, flat, as 2 ms does, and no object creeps (scripts/bench_rest_drift.py
+    # --dissipation sdf|10 compares); pushes land as close to the 2 ms result as with 3 s/m.
+    object_dissipation: typing.Optional[float] = 10.0
     # Gripper home: fingertip position (x, y, z) and roll, pitch, yaw; above the cameras' view.
     gripper_home: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.75, 0.0, 0.0, 0.0])
     cameras: list[CameraSpec] = dc.field(default_factory=_default_cameras)

@@ -125,6 +125,7 @@ def engines_2ms(cube, engines):
     # (1e-9 m of initial offset moves the rest pose by mm) and the cube can rattle for seconds.
     sc = Scenario()
     sc.plant_config.time_step = 0.002
+    sc.object_dissipation = None  # the SDF's material value: the default 10 s/m compensates the 10 ms step
     drake = DrakeBackend(sc, PerceptionConfig(), PrimitiveConfig(), 0.25)
     drake.load_object(cube)
     return {"drake": drake, "mujoco": engines["mujoco"]}
