@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
 
 from hacman_drake import SDF_DIR
+from hacman_drake.station.cameras import look_at_camera
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
@@ -29,26 +31,13 @@ def _default_plant_config() -> MultibodyPlantConfig:
     )
 
 
-@dc.dataclass
-class CameraSpec:
-    """A depth camera looking from `eye` at `target` (world frame), z up in the image."""
-
-    name: str = "camera0"
-    eye: list[float] = dc.field(default_factory=lambda: [0.55, 0.0, 0.45])
-    target: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.03])
-    width: int = 320
-    height: int = 240
-    fov_y_deg: float = 45.0
-    z_near: float = 0.1
-    z_far: float = 2.0
-
-
-def _default_cameras() -> list[CameraSpec]:
-    # Three cameras around the bin, 120 degrees apart, looking down at its centre.
+def _default_cameras() -> list[CameraConfig]:
+    # Three 320x240 depth + label cameras around the bin, 120 degrees apart, looking at its centre.
     cams = []
     for i, yaw in enumerate((0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0)):
         r = 0.55
-        cams.append(CameraSpec(name=f"camera{i}", eye=[float(r * np.cos(yaw)), float(r * np.sin(yaw)), 0.45]))
+        cams.append(look_at_camera(f"camera{i}", eye=[float(r * np.cos(yaw)), float(r * np.sin(yaw)), 0.45],
+                                   target=[0.0, 0.0, 0.03]))
     return cams
 
 
@@ -137,7 +126,8 @@ class Scenario:
     object_dissipation: typing.Optional[float] = 10.0
     # Gripper home: fingertip position (x, y, z) and roll, pitch, yaw; above the cameras' view.
     gripper_home: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.75, 0.0, 0.0, 0.0])
-    cameras: list[CameraSpec] = dc.field(default_factory=_default_cameras)
+    # Drake's CameraConfig: pose X_PB in the world, size, focal, clipping, depth range, renderer.
+    cameras: list[CameraConfig] = dc.field(default_factory=_default_cameras)
     bin_bounds: BinBounds = dc.field(default_factory=BinBounds)
     gravity: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -9.81])
     hardware: HardwareConfig = dc.field(default_factory=HardwareConfig)

@@ -10,11 +10,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
-from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I
+from pydrake.systems.sensors import CameraConfig, ImageDepth32F, ImageLabel16I
 
 from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import CameraFrame, PerceptionConfig, SegmentedCloud, Segmentation, observe
-from hacman_drake.scenario import BinBounds, CameraSpec
+from hacman_drake.scenario import BinBounds
 from hacman_drake.station.cameras import intrinsics
 
 
@@ -28,7 +28,7 @@ class PointCloudObserver(LeafSystem):
 
     def __init__(
         self,
-        cameras: list[CameraSpec],
+        cameras: list[CameraConfig],
         bin_bounds: BinBounds,
         config: PerceptionConfig,
         object_labels: set[int] | None = None,

@@ -9,36 +9,27 @@ from __future__ import annotations
 
 
 from pydrake.geometry import (
-    ClippingRange,
-    ColorRenderCamera,
-    DepthRange,
-    DepthRenderCamera,
     MakeRenderEngineVtk,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     ProximityProperties,
-    RenderCameraCore,
     RenderEngineVtkParams,
     Role,
     RoleAssign,
     SceneGraph,
 )
-from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.sensors import CameraInfo, RgbdSensor
+from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from hacman_drake.control.impedance import GripperImpedanceController
-from hacman_drake.scenario import CameraSpec, Scenario
-from hacman_drake.station.cameras import camera_pose_look_at
+from hacman_drake.scenario import Scenario
+from hacman_drake.station.cameras import camera_pose
 from hacman_drake.station.hardware import MakeHardwareStationInterface
 from hacman_drake.station.station import Station, StationError  # noqa: F401 (re-exported)
-
-RENDERER = "vtk"
-
 
 def _add_model(parser: Parser, path: str, what: str) -> ModelInstanceIndex:
     try:
@@ -66,28 +57,17 @@ def _set_dissipation(plant: MultibodyPlant, scene_graph: SceneGraph, body: Body,
         scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
-def add_camera(builder: DiagramBuilder, scene_graph: SceneGraph, spec: CameraSpec) -> RgbdSensor:
-    core = RenderCameraCore(
-        RENDERER,
-        CameraInfo(spec.width, spec.height, _fov_y_rad(spec)),
-        ClippingRange(0.01, spec.z_far + 1.0),
-        RigidTransform(),
-    )
-    sensor = RgbdSensor(
-        parent_id=scene_graph.world_frame_id(),
-        X_PB=camera_pose_look_at(spec.eye, spec.target),
-        color_camera=ColorRenderCamera(core, False),
-        depth_camera=DepthRenderCamera(core, DepthRange(spec.z_near, spec.z_far)),
-    )
-    builder.AddNamedSystem(f"{spec.name}_sensor", sensor)
+def add_camera(builder: DiagramBuilder, scene_graph: SceneGraph, config: CameraConfig) -> RgbdSensor:
+    """An RgbdSensor for `config` (its renderer added to the scene graph on first use)."""
+    if not scene_graph.HasRenderer(config.renderer_name):
+        scene_graph.AddRenderer(config.renderer_name,
+                                MakeRenderEngineVtk(RenderEngineVtkParams(default_clear_color=config.background.rgba[:3])))
+    color, depth = config.MakeCameras()
+    sensor = RgbdSensor(parent_id=scene_graph.world_frame_id(), X_PB=camera_pose(config),
+                        color_camera=color, depth_camera=depth)
+    builder.AddNamedSystem(f"{config.name}_sensor", sensor)
     builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
     return sensor
-
-
-def _fov_y_rad(spec: CameraSpec) -> float:
-    import numpy as np
-
-    return float(np.deg2rad(spec.fov_y_deg))
 
 
 def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bool = False, lcm=None) -> Station:
@@ -125,7 +105,6 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     builder.ExportInput(controller.GetInputPort("desired_state"), "gripper.desired_state")
     builder.ExportOutput(plant.get_state_output_port(gripper), "gripper.state")
 
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
     for spec in scenario.cameras:
         sensor = add_camera(builder, scene_graph, spec)
         builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{spec.name}.depth_image")

@@ -30,11 +30,11 @@ from pydrake.lcm import DrakeLcm, DrakeLcmInterface
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, DiscreteValues, LeafSystem
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem
 from pydrake.systems.primitives import ConstantValueSource
-from pydrake.systems.sensors import ImageDepth32F
+from pydrake.systems.sensors import CameraConfig, ImageDepth32F
 
-from hacman_drake.scenario import CameraSpec, Scenario
+from hacman_drake.scenario import Scenario
 from hacman_drake.station.station import Station
-from hacman_drake.station.cameras import camera_pose_look_at
+from hacman_drake.station.cameras import camera_pose
 from hacman_drake.station.lcm_messages import decode_depth, decode_status, encode_command
 from hacman_drake.station.lcm_receive import SafeLcmSubscriber
 
@@ -58,7 +58,7 @@ def _stamp_check(now: float, receive_time: float, utime: int, max_age: float, ma
 class DepthImageReceiver(LeafSystem):
     """lcmt_image_array -> ImageDepth32F (m); `healthy` is 0 for missing, malformed, stale or future images."""
 
-    def __init__(self, spec: CameraSpec, max_age: float, max_skew: float):
+    def __init__(self, spec: CameraConfig, max_age: float, max_skew: float):
         super().__init__()
         self._spec, self._max_age, self._max_skew = spec, max_age, max_skew
         self.DeclareAbstractInputPort("image_array", AbstractValue.Make(lcmt_image_array()))
@@ -227,7 +227,7 @@ def MakeHardwareStationInterface(scenario: Scenario, lcm: DrakeLcmInterface | No
         builder.ExportOutput(rx.GetOutputPort("diagnostics"), f"{spec.name}.diagnostics")
         builder.ExportOutput(sub.GetOutputPort("bad_messages"), f"{spec.name}.bad_messages")
         pose = builder.AddNamedSystem(
-            f"{spec.name}_calibration", ConstantValueSource(AbstractValue.Make(camera_pose_look_at(spec.eye, spec.target)))
+            f"{spec.name}_calibration", ConstantValueSource(AbstractValue.Make(camera_pose(spec)))
         )
         builder.ExportOutput(pose.get_output_port(), f"{spec.name}.X_WC")
     home = np.asarray(scenario.gripper_home, float)

@@ -38,7 +38,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from hacman_drake.station.cameras import camera_pose_look_at
+from hacman_drake.station.cameras import camera_pose, fov_y_deg
 from hacman_drake.twin.scene import Geom, Link, Model, Pose, TaskScene, matrix_to_quat
 
 VISUAL_GROUP = 1
@@ -153,10 +153,10 @@ def _object_body(model: Model) -> list[str]:
 
 
 def _camera_xml(spec) -> str:
-    X = camera_pose_look_at(spec.eye, spec.target).GetAsMatrix4()
+    X = camera_pose(spec).GetAsMatrix4()
     x_axis, y_down = X[:3, 0], X[:3, 1]
     # MuJoCo cameras look along -z with +y up; Drake's along +z with +y down.
-    return f'<camera name="{spec.name}" pos="{_v(X[:3, 3])}" xyaxes="{_v(np.r_[x_axis, -y_down])}" fovy="{spec.fov_y_deg:.9g}"/>'
+    return f'<camera name="{spec.name}" pos="{_v(X[:3, 3])}" xyaxes="{_v(np.r_[x_axis, -y_down])}" fovy="{fov_y_deg(spec):.9g}"/>'
 
 
 def _collisions(link_geoms: list[tuple[str, Geom]]) -> list[tuple[str, Geom]]:

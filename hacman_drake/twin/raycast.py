@@ -12,24 +12,24 @@ import dataclasses as dc
 
 import mujoco
 import numpy as np
+from pydrake.systems.sensors import CameraConfig
 
 from hacman_drake.perception.point_cloud import LABEL_EMPTY, CameraFrame
-from hacman_drake.scenario import CameraSpec
-from hacman_drake.station.cameras import camera_pose_look_at, intrinsics
+from hacman_drake.station.cameras import camera_pose, intrinsics
 
 
 @dc.dataclass
 class RayCamera:
-    spec: CameraSpec
+    spec: CameraConfig
     K: np.ndarray
     X_WC: np.ndarray
     dirs_W: np.ndarray  # (H*W*3,) unit ray directions, row-major pixels, flattened for mj_multiRay
     z_per_length: np.ndarray  # (H*W,) optical-axis depth per unit of ray length
 
     @classmethod
-    def from_spec(cls, spec: CameraSpec) -> "RayCamera":
+    def from_spec(cls, spec: CameraConfig) -> "RayCamera":
         K = intrinsics(spec)
-        X_WC = camera_pose_look_at(spec.eye, spec.target).GetAsMatrix4()
+        X_WC = camera_pose(spec).GetAsMatrix4()
         v, u = np.mgrid[0 : spec.height, 0 : spec.width]
         d_C = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones(u.shape)], axis=-1).reshape(-1, 3)
         length = np.linalg.norm(d_C, axis=1)

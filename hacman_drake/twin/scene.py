@@ -15,9 +15,10 @@ from pathlib import Path
 from urllib.parse import unquote, urlparse
 
 import numpy as np
+from pydrake.systems.sensors import CameraConfig
 
 from hacman_drake.poses import matrix_to_quat, matrix_to_rpy, quat_to_matrix, rpy_to_matrix  # noqa: F401 (re-exported)
-from hacman_drake.scenario import CameraSpec, Scenario
+from hacman_drake.scenario import Scenario
 
 DRAKE_NS = "http://drake.mit.edu"
 _D = f"{{{DRAKE_NS}}}"
@@ -266,7 +267,7 @@ class TaskScene:
     bin: Model
     gripper: Model
     object: Model
-    cameras: list[CameraSpec]
+    cameras: list[CameraConfig]
     gravity: np.ndarray
     gripper_home: np.ndarray
 

@@ -35,6 +35,42 @@ def test_scenario_round_trips_through_yaml(tmp_path):
     assert partial.gripper_gains.kp_translation == 50.0 and len(partial.cameras) == 3
 
 
+def test_cameras_are_drake_camera_configs_loaded_from_yaml():
+    from pydrake.systems.sensors import CameraConfig
+
+    from hacman_drake.station.cameras import camera_pose, intrinsics
+
+    scenario = load_scenario(data="""
+cameras:
+- name: top
+  width: 160
+  height: 120
+  focal: !FocalLength {x: 150.0, y: 140.0}
+  center_x: 80.0
+  X_PB:
+    translation: [0.0, 0.0, 0.8]
+    rotation: !Rpy {deg: [180.0, 0.0, 0.0]}
+""")
+    (cam,) = scenario.cameras
+    assert isinstance(cam, CameraConfig) and cam.name == "top"
+    np.testing.assert_array_equal(intrinsics(cam), [[150.0, 0.0, 80.0], [0.0, 140.0, 59.5], [0.0, 0.0, 1.0]])
+    station = MakeStation(scenario)  # the sensor sits where the config says, and renders its size
+    ctx = station.diagram.CreateDefaultContext()
+    X = station.diagram.GetOutputPort("top.X_WC").Eval(ctx)
+    np.testing.assert_allclose(X.GetAsMatrix4(), camera_pose(cam).GetAsMatrix4(), atol=1e-15)
+    np.testing.assert_allclose(X.rotation().col(2), [0.0, 0.0, -1.0], atol=1e-12)  # looking down
+    station.diagram.GetInputPort("gripper.desired_state").FixValue(ctx, np.r_[scenario.gripper_home, np.zeros(6)])
+    assert np.asarray(station.diagram.GetOutputPort("top.depth_image").Eval(ctx).data).shape == (120, 160, 1)
+
+
+def test_default_cameras_keep_the_pinhole_of_a_45_degree_vertical_fov():
+    from hacman_drake.station.cameras import intrinsics
+
+    for cam in Scenario().cameras:  # what the observer's back-projection and the twin's rays use
+        f = 120.0 / np.tan(np.radians(22.5))
+        np.testing.assert_allclose(intrinsics(cam), [[f, 0.0, 159.5], [0.0, f, 119.5], [0.0, 0.0, 1.0]], rtol=1e-15)
+
+
 def test_missing_object_file_is_a_clear_error(tmp_path):
     scenario = Scenario(object_sdf=str(tmp_path / "nope.sdf"))
     try:
