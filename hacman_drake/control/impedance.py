@@ -13,6 +13,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from hacman_drake.scenario import GripperGains
+from hacman_drake.station.parsing import add_models
 
 GRIPPER_JOINTS = ("x", "y", "z", "roll", "pitch", "yaw")
 NUM_GRIPPER_DOF = len(GRIPPER_JOINTS)
@@ -21,7 +22,7 @@ NUM_GRIPPER_DOF = len(GRIPPER_JOINTS)
 def make_gripper_control_plant(gripper_sdf: str, gravity: list[float] | None = None) -> MultibodyPlant:
     """A plant holding only the gripper chain: the controller's model of the robot."""
     plant = MultibodyPlant(time_step=0.0)
-    Parser(plant).AddModels(gripper_sdf)
+    add_models(Parser(plant), gripper_sdf)
     if gravity is not None:
         plant.mutable_gravity_field().set_gravity_vector(gravity)
     plant.Finalize()

@@ -29,11 +29,12 @@ from hacman_drake.control.impedance import GripperImpedanceController
 from hacman_drake.scenario import Scenario
 from hacman_drake.station.cameras import camera_pose
 from hacman_drake.station.hardware import MakeHardwareStationInterface
+from hacman_drake.station.parsing import add_models
 from hacman_drake.station.station import Station, StationError  # noqa: F401 (re-exported)
 
 def _add_model(parser: Parser, path: str, what: str) -> ModelInstanceIndex:
     try:
-        instances = parser.AddModels(path)
+        instances = add_models(parser, path)
     except Exception as err:  # Drake raises RuntimeError with the parse log
         raise StationError(f"cannot load the {what} from {path}: {err}") from err
     if len(instances) != 1:

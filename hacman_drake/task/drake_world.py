@@ -39,7 +39,12 @@ class DrakeTaskWorld:
         for body_index in self._plant.GetBodyIndices(st.gripper):
             self._gripper_ids.update(self._plant.GetCollisionGeometriesForBody(self._plant.get_body(body_index)))
         self._clear_inputs()
-        self._initial = self.root.Clone()
+        # What a reset restores: time and state (not a whole context clone, whose SceneGraph
+        # parameters carry a copy of the render engine).
+        self._initial_time = self.root.get_time()
+        self._initial_discrete = self.root.get_discrete_state().Clone()
+        self._initial_abstract = self.root.get_abstract_state().Clone() if self.root.num_abstract_states() else None
+        self._initial_continuous = self.root.get_continuous_state().Clone() if self.root.num_continuous_states() else None
 
     @property
     def executor(self) -> PrimitiveExecutor:
@@ -85,13 +90,13 @@ class DrakeTaskWorld:
         """Time and state only: parameters never change during an episode (the sampling seed is set
         after this), and copying them would clone SceneGraph's geometry state with its render
         engine, whose VTK pipelines then rebuild on the next render (~30 ms per reset)."""
-        root, initial = self.root, self._initial
-        root.SetTime(initial.get_time())
-        root.get_mutable_discrete_state().SetFrom(initial.get_discrete_state())
-        if root.num_abstract_states():
-            root.get_mutable_abstract_state().SetFrom(initial.get_abstract_state())
-        if root.num_continuous_states():
-            root.get_mutable_continuous_state().SetFrom(initial.get_continuous_state())
+        root = self.root
+        root.SetTime(self._initial_time)
+        root.get_mutable_discrete_state().SetFrom(self._initial_discrete)
+        if self._initial_abstract is not None:
+            root.get_mutable_abstract_state().SetFrom(self._initial_abstract)
+        if self._initial_continuous is not None:
+            root.get_mutable_continuous_state().SetFrom(self._initial_continuous)
         self._clear_inputs()
 
     def set_sampling_seed(self, seed: int) -> None:

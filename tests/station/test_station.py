@@ -90,3 +90,27 @@ def test_object_at_rest_stays_at_rest(task_sim):
     angle = X0.rotation().inverse().multiply(X1.rotation()).ToAngleAxis().angle()
     assert np.degrees(angle) < 0.5
     assert abs(X1.translation()[2] - 0.03) < 2e-3  # resting on the table, hydroelastic squish < 2 mm
+
+
+def test_models_parsed_from_text_match_the_file_parse():
+    """The builder parses model files as text (25x faster); meshes, masses and contact properties are the same."""
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from hacman_drake.objects.dataset import load_object_set
+    from hacman_drake.station.parsing import add_models
+
+    path = str(load_object_set("all")[0].sdf_path)  # a mesh object with relative URIs
+    summaries = []
+    for parse in (lambda p: p.AddModels(path), lambda p: add_models(p, path)):
+        plant, scene_graph = MultibodyPlant(0.01), SceneGraph()
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
+        (instance,) = parse(Parser(plant))
+        plant.Finalize()
+        body = plant.get_body(plant.GetBodyIndices(instance)[0])
+        inspector = scene_graph.model_inspector()
+        geoms = plant.GetCollisionGeometriesForBody(body) + plant.GetVisualGeometriesForBody(body)
+        summaries.append((body.default_mass(), [str(inspector.GetShape(g).source().path()) for g in geoms],
+                          [str(inspector.GetProximityProperties(g)) for g in plant.GetCollisionGeometriesForBody(body)]))
+    assert summaries[0] == summaries[1] and len(summaries[0][1]) > 1
