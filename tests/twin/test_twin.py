@@ -165,6 +165,35 @@ def test_precontact_in_collision_is_skipped_in_the_twin(engines):
     np.testing.assert_allclose(b.world.gripper_q(), Scenario().gripper_home, atol=1e-12)
 
 
+def test_both_engines_skip_the_same_precontact_poses(engines):
+    """The skip rule is equally strict: the same pre-contact poses collide in both engines (the
+    bottom rows of a face, where the palm meets the cube's top edge, the top face and the floor)."""
+    from hacman_drake.control.primitive import _Plan
+
+    X = _pose((0.02, -0.01, CUBE_HALF), (0.0, 0.0, 0.3))
+    for b in engines.values():
+        b.reset(X, 0)
+    ex = engines["drake"].world.executor
+    rng = np.random.default_rng(0)
+    verdicts = {name: [] for name in engines}
+    for _ in range(120):  # contacts on the cube's surface with their outward normals
+        axis, sign = rng.integers(3), rng.choice([-1.0, 1.0])
+        p_O = rng.uniform(-CUBE_HALF, CUBE_HALF, 3)
+        p_O[axis] = sign * CUBE_HALF
+        n_O = np.zeros(3)
+        n_O[axis] = sign
+        plan = _Plan(_Plan.initial(ex.home))
+        plan.contact, plan.normal = X[:3, :3] @ p_O + X[:3, 3], X[:3, :3] @ n_O
+        pose = ex._precontact_pose(plan)
+        for name, b in engines.items():
+            b.world.set_gripper(pose)
+            verdicts[name].append(b.world.gripper_collides())
+    for b in engines.values():
+        b.world.set_gripper(ex.home)
+    assert verdicts["drake"] == verdicts["mujoco"]
+    assert 10 < sum(verdicts["drake"]) < 110, sum(verdicts["drake"])  # both kinds of pose were tried
+
+
 def test_gripper_holds_home_under_gravity(engines):
     b = engines["mujoco"]
     b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
