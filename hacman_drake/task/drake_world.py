@@ -72,15 +72,10 @@ class DrakeTaskWorld:
         self._plant.SetVelocities(self._plant_ctx, gripper, np.zeros(6))
 
     def gripper_collides(self, margin: float = 0.0) -> bool:
-        """Any gripper collision geometry touching or penetrating another geometry (or, with `margin`
-        > 0, within `margin` of one). At margin 0 this is a penetration query: Drake computes no
-        signed distance between a box and the table's half space."""
+        """Any gripper collision geometry within `margin` of (or penetrating) another geometry."""
         qo = self.task.query_object_output.Eval(self.root)
-        ids = self._gripper_ids
-        if margin <= 0.0:
-            return any((p.id_A in ids) != (p.id_B in ids) for p in qo.ComputePointPairPenetration())
         for pair in qo.ComputeSignedDistancePairwiseClosestPoints(max_distance=margin):
-            if (pair.id_A in ids) != (pair.id_B in ids) and pair.distance <= margin:
+            if (pair.id_A in self._gripper_ids) != (pair.id_B in self._gripper_ids) and pair.distance <= margin:
                 return True
         return False
 

@@ -93,8 +93,6 @@ def _geom_xml(model: str, g: Geom) -> str:
         attrs.update(type="sphere", size=_v(g.size[:1]))
     elif g.kind == "cylinder":
         attrs.update(type="cylinder", size=_v([g.size[0], 0.5 * g.size[1]]))
-    elif g.kind == "plane":  # MuJoCo's plane is Drake's half space: infinite, solid below z = 0, normal +z
-        attrs.update(type="plane", size=_v([0.5 * g.size[0], 0.5 * g.size[1], 0.05]))
     else:
         attrs.update(type="mesh", mesh=_mesh_asset(model, g))
     if g.collision:

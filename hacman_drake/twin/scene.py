@@ -22,7 +22,7 @@ from hacman_drake.scenario import Scenario
 
 DRAKE_NS = "http://drake.mit.edu"
 _D = f"{{{DRAKE_NS}}}"
-GEOMETRY_KINDS = ("box", "sphere", "cylinder", "mesh", "plane")
+GEOMETRY_KINDS = ("box", "sphere", "cylinder", "mesh")
 
 
 class SceneError(ValueError):
@@ -67,11 +67,10 @@ class Contact:
 
 @dc.dataclass
 class Geom:
-    """One collision or visual shape. `size`: box full extents; sphere (r,); cylinder (r, length); plane
-    (x, y) extents of its drawing (it collides as the half space below its z = 0, normal +z)."""
+    """One collision or visual shape. `size`: box full extents; sphere (r,); cylinder (r, length)."""
 
     name: str
-    kind: str  # box | sphere | cylinder | mesh | plane
+    kind: str  # box | sphere | cylinder | mesh
     pose: Pose
     collision: bool
     size: np.ndarray = dc.field(default_factory=lambda: np.zeros(0))
@@ -160,11 +159,6 @@ def _parse_geometry(geom_el: ET.Element, base: Path) -> dict:
         return dict(kind="sphere", size=_floats(s.find("radius"), 1))
     if s.tag == "cylinder":
         return dict(kind="cylinder", size=np.r_[_floats(s.find("radius"), 1), _floats(s.find("length"), 1)])
-    if s.tag == "plane":
-        normal = _floats(s.find("normal"), 3) if s.find("normal") is not None else np.array([0.0, 0.0, 1.0])
-        if not np.allclose(normal / np.linalg.norm(normal), [0.0, 0.0, 1.0]):
-            raise SceneError(f"plane normal {normal} is not +z: rotate the plane's pose instead")
-        return dict(kind="plane", size=_floats(s.find("size"), 2) if s.find("size") is not None else np.zeros(2))
     scale = np.ones(3) if s.find("scale") is None else _floats(s.find("scale"), 3)
     return dict(
         kind="mesh",
@@ -309,8 +303,6 @@ def _geometry_sdf(g: Geom) -> str:
         return f"<sphere><radius>{g.size[0]:.9g}</radius></sphere>"
     if g.kind == "cylinder":
         return f"<cylinder><radius>{g.size[0]:.9g}</radius><length>{g.size[1]:.9g}</length></cylinder>"
-    if g.kind == "plane":
-        return f"<plane><normal>0 0 1</normal><size>{g.size[0]:.9g} {g.size[1]:.9g}</size></plane>"
     scale = "" if np.allclose(g.mesh_scale, 1.0) else f"<scale>{' '.join(f'{x:.9g}' for x in g.mesh_scale)}</scale>"
     convex = "<drake:declare_convex/>" if g.declare_convex else ""
     return f"<mesh><uri>{Path(g.mesh_path).as_uri()}</uri>{scale}{convex}</mesh>"
