@@ -1,6 +1,7 @@
 """Env steps per second on one core with random valid actions, and where the time goes.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/bench_env.py [--variant single-planar] [--steps 100]
+        [--time-step 0.01] [--dissipation D|sdf]
 
 Prints steps/s, the wall-time split between physics (primitive execution), rendering
 (3 depth+label cameras) and perception (cloud, voxels, normals, sampling, goal flow), resets,
@@ -24,6 +25,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-step", type=float, default=None, help="override the plant's time step [s]")
+    ap.add_argument("--dissipation", default=None,
+                    help="object Hunt-Crossley dissipation (s/m), or 'sdf' for the SDF's; default: the scenario's")
     ap.add_argument("--with-torch", action="store_true", help="import torch first, as a training worker does")
     args = ap.parse_args()
 
@@ -37,14 +40,20 @@ def main() -> None:
     from hacman_drake.envs import make_env
 
     env = make_env(args.variant, seed=args.seed)
+    scenario = env.unwrapped.scenario  # read when the first reset builds the world
     if args.time_step is not None:
-        env.unwrapped.scenario.plant_config.time_step = args.time_step
-    print(f"plant time step {env.unwrapped.scenario.plant_config.time_step * 1000:.1f} ms, "
-          f"{env.unwrapped.scenario.plant_config.discrete_contact_approximation} contact approximation")
+        scenario.plant_config.time_step = args.time_step
+    if args.dissipation is not None:
+        scenario.object_dissipation = None if args.dissipation == "sdf" else float(args.dissipation)
+    d = "the SDF's" if scenario.object_dissipation is None else f"{scenario.object_dissipation:g} s/m"
+    print(f"plant time step {scenario.plant_config.time_step * 1000:.1f} ms, "
+          f"{scenario.plant_config.discrete_contact_approximation} contact approximation, object dissipation {d}")
     rng = np.random.default_rng(args.seed)
+    cpu0 = time.process_time()
     t_build = time.perf_counter()
     obs, _ = env.reset()
     first_reset = time.perf_counter() - t_build
+    first_cpu = time.process_time() - cpu0
     e = env.unwrapped
     e.reset_timing()
     reset_time, resets, executed = 0.0, 0, 0
@@ -59,9 +68,12 @@ def main() -> None:
             reset_time += time.perf_counter() - tr
             resets += 1
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0 - first_cpu
     tm = e.timing
     n = args.steps
     print(f"variant {args.variant}: {n} steps in {wall:.2f} s -> {n / wall:.2f} env steps/s (one core, resets included)")
+    print(f"  process CPU time {cpu:.2f} s -> {n / cpu:.2f} steps per CPU second (wall/CPU {wall / cpu:.2f}: "
+          f"above 1 when other processes share the core); load average {os.getloadavg()[0]:.2f}")
     print(f"  first reset (builds the diagram): {first_reset:.2f} s")
     print(f"  executed actions: {executed}/{n}; simulated seconds per step: {tm['sim_seconds'] / n:.3f}")
     step_wall = wall - reset_time

@@ -29,6 +29,7 @@ def bench(engine: str, variant: str, actions: list[tuple[float, np.ndarray]], se
     e = env.unwrapped
     e.reset_timing()
     episode, reset_time, executed = 0, 0.0, 0
+    cpu0 = time.process_time()
     t0 = time.perf_counter()
     for u, motion in actions:
         idx = np.flatnonzero((obs["object_mask"] > 0.5) & (obs["valid"] > 0.5))
@@ -40,8 +41,9 @@ def bench(engine: str, variant: str, actions: list[tuple[float, np.ndarray]], se
             obs, _ = env.reset(seed=seed + episode)
             reset_time += time.perf_counter() - tr
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     env.close()
-    return dict(engine=engine, wall=wall, reset_time=reset_time, resets=episode, executed=executed,
+    return dict(engine=engine, wall=wall, cpu=cpu, reset_time=reset_time, resets=episode, executed=executed,
                 first_reset=first_reset, timing=dict(e.timing))
 
 
@@ -64,10 +66,12 @@ def main() -> None:
         print(f"{r['engine']:>6}: {n} steps in {r['wall']:.2f} s -> {n / r['wall']:.2f} env steps/s "
               f"(resets included; {n / (r['wall'] - r['reset_time']):.2f} without), executed {r['executed']}/{n}, "
               f"resets {r['resets']}, first reset (build) {r['first_reset']:.2f} s")
+        print(f"        process CPU {r['cpu']:.2f} s -> {n / r['cpu']:.2f} steps per CPU second")
         print("        per step: " + ", ".join(f"{k} {1000 * tm[k] / n:.1f} ms" for k in ("physics", "rendering", "perception"))
               + f"; simulated {tm['sim_seconds'] / n:.3f} s")
     d, m = results
-    print(f"twin / drake steps/s: {d['wall'] / m['wall']:.2f}x")
+    print(f"drake / twin step time: {d['wall'] / m['wall']:.2f}x wall, {d['cpu'] / m['cpu']:.2f}x CPU "
+          f"(load average {os.getloadavg()[0]:.2f})")
 
 
 if __name__ == "__main__":
