@@ -114,3 +114,36 @@ def test_models_parsed_from_text_match_the_file_parse():
         summaries.append((body.default_mass(), [str(inspector.GetShape(g).source().path()) for g in geoms],
                           [str(inspector.GetProximityProperties(g)) for g in plant.GetCollisionGeometriesForBody(body)]))
     assert summaries[0] == summaries[1] and len(summaries[0][1]) > 1
+
+
+def _drop_tilted_cube(scenario: Scenario, tilt: float, seconds: float = 1.0) -> tuple[float, np.ndarray]:
+    """A cube released at rest on one edge, tilted by `tilt` (rad): when it is last seen moving, its rest pose."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+    from pydrake.systems.analysis import Simulator
+
+    station = MakeStation(scenario)
+    sim = Simulator(station.diagram)
+    ctx = sim.get_mutable_context()
+    plant, body = station.plant, station.object_body
+    pc = plant.GetMyMutableContextFromRoot(ctx)
+    station.diagram.GetInputPort("gripper.desired_state").FixValue(ctx, np.r_[scenario.gripper_home, np.zeros(6)])
+    plant.SetPositions(pc, station.gripper, scenario.gripper_home)
+    h = 0.03 * (np.cos(tilt) + np.sin(tilt)) + 5e-4
+    plant.SetFreeBodyPose(pc, body, RigidTransform(RollPitchYaw(0.0, tilt, 0.3), [0.0, 0.0, h]))
+    sim.Initialize()
+    last_moving = 0.0
+    for k in range(1, int(round(seconds / 0.01)) + 1):
+        sim.AdvanceTo(0.01 * k)
+        V = plant.EvalBodySpatialVelocityInWorld(pc, body)
+        if np.linalg.norm(V.translational()) >= 0.01 or np.linalg.norm(V.rotational()) >= 0.1:  # the settle thresholds
+            last_moving = 0.01 * k
+    return last_moving, plant.EvalBodyPoseInWorld(pc, body).GetAsMatrix4()
+
+
+def test_a_cube_dropped_on_an_edge_settles_flat_at_the_station_step():
+    """At the 10 ms step the object's dissipation must damp an edge landing (with the SDF's 3 s/m
+    the cube still rocks after 1 s, 3 mm off the table); 2 ms settles in 0.17-0.27 s."""
+    for tilt in (0.2, 0.5):
+        last_moving, X = _drop_tilted_cube(Scenario(), tilt)
+        assert last_moving < 0.5, (tilt, last_moving)
+        assert abs(X[2, 3] - 0.03) < 5e-4 and X[2, 2] > np.cos(np.radians(1.0)), (tilt, X[:3, 3], X[2, 2])
