@@ -45,7 +45,8 @@ def main() -> None:
         scenario.plant_config.time_step = args.time_step
     if args.dissipation is not None:
         scenario.object_dissipation = None if args.dissipation == "sdf" else float(args.dissipation)
-    d = "the SDF's" if scenario.object_dissipation is None else f"{scenario.object_dissipation:g} s/m"
+    dissipation = getattr(scenario, "object_dissipation", None)  # absent before issue 13: runs on older checkouts
+    d = "the SDF's" if dissipation is None else f"{dissipation:g} s/m"
     print(f"plant time step {scenario.plant_config.time_step * 1000:.1f} ms, "
           f"{scenario.plant_config.discrete_contact_approximation} contact approximation, object dissipation {d}")
     rng = np.random.default_rng(args.seed)
