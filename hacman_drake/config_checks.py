@@ -73,6 +73,28 @@ def _vector(source, key, v, n: int) -> list[float]:
     return [float(x) for x in v]
 
 
+def _drake_tag_loader():
+    """A safe YAML loader that reads Drake's type tags (`!FovDegrees`, `!Rpy`, as CameraConfig
+    writes them) as the plain mapping, list or scalar they tag: the shape check needs no types."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def untagged(loader, _suffix, node):
+        if isinstance(node, yaml.MappingNode):
+            return loader.construct_mapping(node, deep=True)
+        if isinstance(node, yaml.SequenceNode):
+            return loader.construct_sequence(node, deep=True)
+        return loader.construct_scalar(node)
+
+    Loader.add_multi_constructor("!", untagged)
+    return Loader
+
+
+_DrakeTagLoader = _drake_tag_loader()
+
+
 def load_checked_scenario(schema: type, filename: Any = None, data: str | None = None) -> Any:
     """Drake's typed load of a scenario YAML (file or string), its shape and values checked."""
     import yaml
@@ -81,7 +103,7 @@ def load_checked_scenario(schema: type, filename: Any = None, data: str | None =
     source = str(filename) if filename is not None else "scenario data"
     try:
         text = open(filename).read() if filename is not None else data
-        raw = yaml.safe_load(text)
+        raw = yaml.load(text, Loader=_DrakeTagLoader)
     except (OSError, yaml.YAMLError) as err:
         raise ConfigError(f"{source}: cannot read the scenario: {err}") from err
     check_yaml_shape(raw, schema, source)
@@ -102,6 +124,8 @@ def check_scenario(scenario: Any, source: str | None = None) -> Any:
             _finite(src, f"plant_config.{key}", getattr(pc, key), 0.0, strict=True)
     for f in dc.fields(s.gripper_gains):
         _finite(src, f"gripper_gains.{f.name}", getattr(s.gripper_gains, f.name), 0.0)
+    if getattr(s, "object_dissipation", None) is not None:
+        _finite(src, "object_dissipation", s.object_dissipation, 0.0)
     _vector(src, "gripper_home", s.gripper_home, 6)
     _vector(src, "gravity", s.gravity, 3)
     lo = _vector(src, "bin_bounds.lower", s.bin_bounds.lower, 3)
