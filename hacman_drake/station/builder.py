@@ -27,6 +27,7 @@ from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from hacman_drake.control.impedance import GripperImpedanceController
 from hacman_drake.scenario import Scenario
+from hacman_drake.station.camera_scene import add_camera_scene
 from hacman_drake.station.cameras import camera_pose
 from hacman_drake.station.hardware import MakeHardwareStationInterface
 from hacman_drake.station.parsing import add_models
@@ -106,8 +107,9 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     builder.ExportInput(controller.GetInputPort("desired_state"), "gripper.desired_state")
     builder.ExportOutput(plant.get_state_output_port(gripper), "gripper.state")
 
+    camera_scene = add_camera_scene(builder, plant, scene_graph) if scenario.cameras else None
     for spec in scenario.cameras:
-        sensor = add_camera(builder, scene_graph, spec)
+        sensor = add_camera(builder, camera_scene, spec)
         builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{spec.name}.depth_image")
         builder.ExportOutput(sensor.label_image_output_port(), f"{spec.name}.label_image")
         builder.ExportOutput(sensor.color_image_output_port(), f"{spec.name}.rgb_image")

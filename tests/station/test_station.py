@@ -147,3 +147,29 @@ def test_a_cube_dropped_on_an_edge_settles_flat_at_the_station_step():
         last_moving, X = _drop_tilted_cube(Scenario(), tilt)
         assert last_moving < 0.5, (tilt, last_moving)
         assert abs(X[2, 3] - 0.03) < 5e-4 and X[2, 2] > np.cos(np.radians(1.0)), (tilt, X[:3, 3], X[2, 2])
+
+
+def test_cameras_render_a_copy_of_the_plant_geometry_that_follows_the_bodies():
+    """The cameras' SceneGraph (no render engine in the physics one) holds the plant's perception
+    geometry with its labels, and its frames follow the plant's bodies when an image is taken."""
+    from pydrake.geometry import Role
+    from pydrake.math import RigidTransform
+
+    station = MakeStation(Scenario())
+    d = station.diagram
+    plant_sg, camera_sg = station.scene_graph, d.GetSubsystemByName("camera_scene_graph")
+    assert plant_sg.RendererCount() == 0 and camera_sg.RendererCount() == 1
+    names = lambda sg: sorted(sg.model_inspector().GetName(g) for g in sg.model_inspector().GetAllGeometryIds(Role.kPerception))
+    assert names(plant_sg) == names(camera_sg) and len(names(camera_sg)) == 8  # table, 4 walls, fingers, palm, cube
+    ctx = d.CreateDefaultContext()
+    d.GetInputPort("gripper.desired_state").FixValue(ctx, np.r_[station.scenario.gripper_home, np.zeros(6)])
+    plant_ctx = station.plant.GetMyMutableContextFromRoot(ctx)
+    label = int(station.object_body.index())
+    centroids = []
+    for x in (0.0, 0.08):
+        station.plant.SetFreeBodyPose(plant_ctx, station.object_body, RigidTransform([x, 0.0, 0.03]))
+        image = np.asarray(d.GetOutputPort("camera1.label_image").Eval(ctx).data)[..., 0]
+        v, u = np.nonzero(image == label)
+        assert len(u) > 300
+        centroids.append(np.array([u.mean(), v.mean()]))
+    assert np.linalg.norm(centroids[1] - centroids[0]) > 10.0  # pixels: the copy moved with the body
