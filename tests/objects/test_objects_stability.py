@@ -111,11 +111,10 @@ def test_cube_and_a_mesh_object_rest_in_the_station():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "measured: at the station's default lagged 10 ms step, 12 of 70 objects (bowls, boxes, mugs, pipes, "
-    "a can, dumbbells) drift 5-19 mm within 1 s of being placed at a recorded stable pose; all 70 stay "
-    "within 2 mm in the SAP 2 ms drop rig (test_every_object_rests_stably_in_its_stable_poses)"))
 def test_every_object_rests_in_the_station():
+    """Placed at a recorded stable pose in the station (lagged 10 ms), every object stays put. With
+    the SDF's 3 s/m dissipation 12 of 70 drifted 5-19 mm; the station's 10 s/m object dissipation
+    (Scenario.object_dissipation, models/benchmarks/env.md) damps edge landings as at 2 ms."""
     failures = _collect(_rests_in_station, 3)
     assert not failures, f"{len(failures)} objects move in the station:\n" + "\n".join(failures)
 
