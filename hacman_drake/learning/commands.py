@@ -44,7 +44,9 @@ def add_parser(subparsers) -> None:
                    help="named config (paper|cpu|cpu-small; default paper on CUDA, cpu on CPU) or a YAML file")
     t.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="config override, e.g. --set algo.initial_steps=500 (repeatable)")
-    t.add_argument("--ablation", default=None, help="greedy | random-location | no-actor-map (configs.ABLATIONS)")
+    t.add_argument("--ablation", default=None,
+                   help="method other than HACMan: greedy | random-location | no-actor-map | goal-pc | goal-transform "
+                        "| global-query (configs.ABLATIONS; regress-location / no-location are not built yet)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
     t.add_argument("--ray", metavar="ADDRESS", default=None,
