@@ -158,11 +158,12 @@ class ObsBatch:
         self.col_of = torch.full((n,), -1, dtype=torch.long, device=self.valid_bn.device)
         self.col_of[self.cols] = torch.arange(len(self.cols), device=self.valid_bn.device)
         self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone, self.cols, fps)
+        if goal == "flow":  # the default path builds only what it uses
+            self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
+            return
         v = self.valid_bn.float().unsqueeze(-1)
         mask_bn1 = object_mask_bn.float().unsqueeze(-1) * v
-        if goal == "flow":
-            self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
-        elif goal == "goal_transform":
+        if goal == "goal_transform":
             g_b7 = goal_transform_b7(points_bn3.float(), flow_bn3.float(), self.candidates_bn, self.plan.scale_b)
             self.x_bnc = torch.cat([mask_bn1, g_b7.unsqueeze(1) * mask_bn1], -1)
         else:
