@@ -10,6 +10,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import signal
 import sys
+import time
 import traceback
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -26,6 +27,7 @@ class StepResult:
     info: dict
     reset_obs: dict | None  # first observation of the next episode when this one ended (or errored)
     error: str | None = None  # traceback of a failed env step: no transition, episode restarted
+    busy_s: float = 0.0  # wall time the env spent on this step and its auto-reset (for wait fractions)
 
 
 class Collector(Protocol):
@@ -34,6 +36,12 @@ class Collector(Protocol):
     def reset(self) -> list[dict]: ...
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]: ...
+
+    def step_async(self, actions: list[dict | None]) -> None:
+        """Start a step and return; the learner updates meanwhile (overlapped collection)."""
+
+    def step_wait(self) -> list[StepResult | None]:
+        """The results of the step started by step_async."""
 
     def close(self) -> None: ...
 
@@ -68,29 +76,45 @@ class EnvRunner:
         raise RuntimeError(f"env {self.variant} failed to reset three times") from last
 
     def step(self, action: dict) -> StepResult:
+        t0 = time.perf_counter()
         try:
             obs, reward, term, trunc, info = self.env.step(action)
         except Exception:  # noqa: BLE001 - logged by the learner, episode restarted
-            return StepResult(None, 0.0, False, False, {}, self.reset(), traceback.format_exc())
-        reset_obs = self.reset() if (term or trunc) else None
-        return StepResult(obs, float(reward), bool(term), bool(trunc), _plain(info), reset_obs)
+            res = StepResult(None, 0.0, False, False, {}, self.reset(), traceback.format_exc())
+        else:
+            reset_obs = self.reset() if (term or trunc) else None
+            res = StepResult(obs, float(reward), bool(term), bool(trunc), _plain(info), reset_obs)
+        res.busy_s = time.perf_counter() - t0
+        return res
 
     def close(self) -> None:
         self.env.close()
 
 
 class InProcessCollector:
-    """All envs in this process, stepped in turn."""
+    """All envs in this process, stepped in turn.
+
+    step_async only records the actions and step_wait runs them, so an overlapped trainer makes the
+    same updates in the same order here as with worker processes (it just gains no parallelism).
+    """
 
     def __init__(self, variant: str, num_envs: int, seed: int = 0, overrides: dict | None = None):
         self.num_envs = num_envs
         self.runners = [EnvRunner(variant, seed + i, dict(overrides or {})) for i in range(num_envs)]
+        self._pending: list[dict | None] | None = None
 
     def reset(self) -> list[dict]:
         return [r.reset() for r in self.runners]
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:
         return [None if a is None else r.step(a) for r, a in zip(self.runners, actions)]
+
+    def step_async(self, actions: list[dict | None]) -> None:
+        self._pending = actions
+
+    def step_wait(self) -> list[StepResult | None]:
+        actions, self._pending = self._pending, None
+        return self.step(actions)
 
     def close(self) -> None:
         for r in self.runners:

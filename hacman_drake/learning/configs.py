@@ -100,9 +100,10 @@ class TrainConfig:
     log_every: int = 500
     save_buffer: bool = True  # include the replay buffer in checkpoints for exact resume
     torch_threads: int = 0  # 0 = leave torch's default
-    # Step env worker processes while the learner updates (updates then lag collection by one
-    # step). Off by default so runs reproduce the shipped curves exactly.
-    overlap_collection: bool = False
+    # Step the envs while the learner makes the updates the step earns (updates then lag collection
+    # by one step; as reproducible as sequential, see Trainer.collect_and_update). False = updates
+    # follow each step, as the runs before this default (the shipped checkpoints) were trained.
+    overlap_collection: bool = True
 
 
 @dataclass
@@ -265,6 +266,8 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 # a checkpoint written before a key existed may lack exactly these and nothing else.
 # absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained
 ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features"})
+# ... and the value an absent key stands for, where it is not today's default
+LEGACY_VALUES = {"train.overlap_collection": False}
 
 
 def missing_keys(data: dict[str, Any], cls: type = None, prefix: str = "") -> list[str]:
@@ -294,10 +297,22 @@ def config_from_dict(data: dict[str, Any], complete: bool = False) -> Config:
         if absent:
             raise ValueError(f"config is incomplete: missing {', '.join(absent)} (a checkpoint's config must "
                              "list every key; write it with save_config)")
+        data = _with_legacy_values(data)
     try:
         return _build(Config, data).validate()
     except TypeError as err:  # a section given as a scalar, or a wrong shape
         raise ValueError(f"config has a value of the wrong type: {err}") from err
+
+
+def _with_legacy_values(data: dict[str, Any]) -> dict[str, Any]:
+    """A copy of a checkpoint's config with LEGACY_VALUES for the keys it was written without."""
+    absent = set(missing_keys(data))
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    for key, value in LEGACY_VALUES.items():
+        if key in absent:
+            section, name = key.split(".")
+            out.setdefault(section, {})[name] = value
+    return out
 
 
 def config_to_dict(cfg: Config) -> dict[str, Any]:

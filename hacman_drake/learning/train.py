@@ -44,7 +44,7 @@ from hacman_drake.learning.runtime import tune_allocator
 CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_success", "train_return",
               "train_final_distance", "eval_success", "eval_final_distance", "q_mean", "target_mean",
               "critic_loss", "actor_loss", "critic_grad_norm", "actor_grad_norm", "env_errors",
-              "t_env", "t_act", "t_update"]
+              "t_env", "t_act", "t_update", "t_eval", "updates_per_s", "learner_wait_frac", "env_wait_frac"]
 
 
 @dataclass
@@ -137,10 +137,13 @@ class RunLog:
 
 
 def _truncate_csv(path: Path, max_step: int) -> None:
+    """Drop rows past max_step; rewrite under today's columns if the file has older ones."""
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        reader = csv.DictReader(f)
+        rows = list(reader)
+        header = reader.fieldnames or []
     keep = [r for r in rows if r.get("step", "").isdigit() and int(r["step"]) <= max_step]
-    if len(keep) == len(rows):
+    if len(keep) == len(rows) and list(header) == CSV_FIELDS:
         return
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w", newline="") as f:
@@ -272,7 +275,8 @@ class Trainer:
         self.log = RunLog(self.out, self.env_steps, tensorboard=self.opts.tensorboard)
         # accumulated between progress rows: losses, the wall-time split, updates done
         self.acc: dict[str, list[float]] = {}
-        self.timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0}
+        # t_env: the learner blocked on the envs; env_busy: the envs' own step time (mean over envs)
+        self.timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0, "t_eval": 0.0, "env_busy": 0.0}
         self.last_log_t, self.last_log_step, self.updates_since_log = time.time(), self.env_steps, 0
         collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
                                            self.opts.env_overrides, processes=self.opts.processes,
@@ -318,20 +322,25 @@ class Trainer:
     def collect_and_update(self, collector: Collector) -> None:
         """One action per env, its transitions into the buffer, and the updates they earn.
 
-        With overlap_collection the envs step in their processes while the learner updates (the
-        updates then lag collection by one step); otherwise updates follow the step.
+        With overlap_collection (the default) the envs step while the learner makes the updates the
+        step earns, on the buffer as it was before the step: updates lag collection by one step. The
+        order of buffer writes, samples and random draws does not depend on timing or on the
+        collector (in-process envs run inside step_wait), so an overlapped run is as reproducible as
+        a sequential one. Without it, updates follow the step and see its transitions.
         """
         t = time.time()
         mode = "random" if self.env_steps < self.cfg.algo.initial_steps else "explore"
         actions, extra = self.policy.act(self._rollout.lobs, mode, self.rng)
         self.timers["t_act"] += time.time() - t
-        overlap = self.cfg.train.overlap_collection and hasattr(collector, "step_async")
+        overlap = self.cfg.train.overlap_collection
         if overlap:
             collector.step_async(actions)
-            self.update(len(actions))
+            self.update(sum(a is not None for a in actions))
         t = time.time()
         results = collector.step_wait() if overlap else collector.step(actions)
         self.timers["t_env"] += time.time() - t
+        busy = [r.busy_s for r in results if r is not None]
+        self.timers["env_busy"] += float(np.mean(busy)) if busy else 0.0
         stored = self._store(results, actions, extra)
         if not overlap:
             self.update(stored)
@@ -379,18 +388,23 @@ class Trainer:
             return None
         now = time.time()
         sps = (self.env_steps - self.last_log_step) / max(now - self.last_log_t, 1e-9)
-        row = self._row(self.acc, self.timers, sps, self.updates_since_log)
+        row = self._row(self.acc, self.timers, sps, self.updates_since_log, wall=now - self.last_log_t)
         self.last_log_t, self.last_log_step, self.acc, self.updates_since_log = now, self.env_steps, {}, 0
         self.timers = {k: 0.0 for k in self.timers}
         if bar is not None:
-            bar.set_postfix(sps=f"{sps:.1f}", succ=f"{row['train_success']:.2f}", q=row["q_mean"])
+            bar.set_postfix(sps=f"{sps:.1f}", ups=f"{row.get('updates_per_s', 0.0):.1f}",
+                            wait=f"L{row.get('learner_wait_frac', 0.0):.2f}/E{row.get('env_wait_frac', 0.0):.2f}",
+                            succ=f"{row['train_success']:.2f}", q=row["q_mean"])
         return row
 
     def evaluate_step(self, row: dict | None) -> dict | None:
         """Greedy evaluation every eval_every env steps once past the random phase; adds its columns."""
         if self.env_steps - self.last_eval < self.cfg.train.eval_every or self.env_steps < self.cfg.algo.initial_steps:
             return row
+        t = time.time()
         ev = self.evaluate(self.cfg.train.eval_episodes)
+        if hasattr(self, "timers"):
+            self.timers["t_eval"] += time.time() - t
         row = row or self._row({}, None, float("nan"), 0)
         row["eval_success"], row["eval_final_distance"] = ev["success_rate"], ev["final_distance"]["mean"]
         return row
@@ -414,7 +428,7 @@ class Trainer:
                 acc.setdefault(k, []).append(v)
         return done
 
-    def _row(self, acc: dict, timers: dict | None, sps: float, updates: int) -> dict:
+    def _row(self, acc: dict, timers: dict | None, sps: float, updates: int, wall: float = 0.0) -> dict:
         mean = lambda k: (float(np.mean(acc[k])) if acc.get(k) else "")  # noqa: E731
         rec = self.recent
         row = {"step": self.env_steps, "episodes": self.episodes,
@@ -428,7 +442,13 @@ class Trainer:
                "actor_loss": mean("actor_loss"), "critic_grad_norm": mean("critic_grad_norm"),
                "actor_grad_norm": mean("actor_grad_norm"), "env_errors": self.env_errors}
         if timers:
-            row.update({k: round(v, 3) for k, v in timers.items()})
+            row.update({k: round(v, 3) for k, v in timers.items() if k != "env_busy"})
+            # rates and waits over this window's wall time less its evaluations
+            wall -= timers["t_eval"]
+            if wall > 0:
+                row["updates_per_s"] = round(updates / wall, 3)
+                row["learner_wait_frac"] = round(min(timers["t_env"] / wall, 1.0), 3)
+                row["env_wait_frac"] = round(max(0.0, 1.0 - timers["env_busy"] / wall), 3)
         return row
 
     def evaluate(self, episodes: int) -> dict:

@@ -1,5 +1,6 @@
 """Collectors, atomic checkpoints, exact learner resume, CLI train/eval on the toy env."""
 
+import csv
 import json
 
 import numpy as np
@@ -9,6 +10,7 @@ import torch
 from hacman_drake import cli
 from hacman_drake.learning import checkpoint as ckpt
 from hacman_drake.learning.collect import InProcessCollector, ProcessCollector
+from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.train import RunOptions, Trainer, batch_to_tensors
 
 
@@ -90,12 +92,45 @@ def test_cli_train_then_eval(tmp_path, tiny_cfg, capsys):
     assert cli.main(["eval", "--checkpoint", str(tmp_path / "missing")]) == 2
 
 
-def test_overlapped_collection_with_worker_processes(tmp_path, tiny_cfg):
-    from hacman_drake.learning.configs import apply_overrides
-
-    cfg = apply_overrides(tiny_cfg, ["train.overlap_collection=true"])
-    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", total_steps=40, num_workers=2,
-                      processes=True, progress=False, tensorboard=False)
+def _overlap_run(path, cfg, processes):
+    opts = RunOptions(variant="toy-planar", out_dir=path, total_steps=60, num_workers=2,
+                      processes=processes, progress=False, tensorboard=False)
     tr = Trainer(cfg, opts)
     out = tr.run()
-    assert out["env_steps"] == 40 and tr.agent.critic_updates > 0 and len(tr.buffer) == 40
+    assert out["env_steps"] == 60 and tr.agent.critic_updates > 0 and len(tr.buffer) == 60
+    with open(path / "progress.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return tr, rows
+
+
+LEARNING_COLUMNS = ("step", "episodes", "updates", "train_success", "train_return", "q_mean", "critic_loss",
+                    "actor_loss", "eval_success")
+
+
+def test_overlapped_collection_is_the_default_and_reproducible_across_collectors(tmp_path, tiny_cfg):
+    """Worker processes stepping beside the updates learn exactly what in-process envs learn: the
+    overlap changes when work happens, never what is sampled or stored."""
+    assert named_config("cpu").train.overlap_collection and tiny_cfg.train.overlap_collection
+    procs, rows_p = _overlap_run(tmp_path / "procs", tiny_cfg, processes=True)
+    inproc, rows_i = _overlap_run(tmp_path / "inproc", tiny_cfg, processes=False)
+    for a, b in zip(procs.agent.critic.parameters(), inproc.agent.critic.parameters()):
+        assert torch.equal(a, b)
+    assert [[r[k] for k in LEARNING_COLUMNS] for r in rows_p] == [[r[k] for k in LEARNING_COLUMNS] for r in rows_i]
+    # the throughput columns are filled: rates, and each side's wait as a fraction of wall time
+    for r in rows_p:
+        if r["updates"] and int(r["updates"]) > 0:
+            assert float(r["updates_per_s"]) > 0
+            assert 0.0 <= float(r["learner_wait_frac"]) <= 1.0 and 0.0 <= float(r["env_wait_frac"]) <= 1.0
+    # and sequential collection (updates see the step's own transitions) is a different run
+    seq, rows_s = _overlap_run(tmp_path / "seq", apply_overrides(tiny_cfg, ["train.overlap_collection=false"]),
+                               processes=False)
+    assert any(not torch.equal(a, b) for a, b in zip(seq.agent.critic.parameters(), inproc.agent.critic.parameters()))
+
+
+def test_checkpoint_configs_written_before_overlap_existed_stay_sequential():
+    from hacman_drake.learning.configs import config_from_dict, config_to_dict
+
+    data = config_to_dict(named_config("cpu-small"))
+    del data["train"]["overlap_collection"]
+    assert config_from_dict(data, complete=True).train.overlap_collection is False  # how it was trained
+    assert config_from_dict(data).train.overlap_collection is True  # a user's partial YAML: today's default

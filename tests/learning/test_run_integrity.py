@@ -262,12 +262,12 @@ class _KillWorker(ProcessCollector):
 
     calls = 0
 
-    def step(self, actions):
+    def step_async(self, actions):
         self.calls += 1
         if self.calls == 3:
             self.procs[0].kill()
             self.procs[0].join()
-        return super().step(actions)
+        return super().step_async(actions)
 
 
 def test_a_killed_env_worker_is_restarted_and_training_goes_on(tmp_path, tiny_cfg, capfd):
