@@ -28,3 +28,10 @@ def test_run_closes_the_loop_in_one_simulator(tmp_path, capsys):
     res = json.loads((tmp_path / "run_results.json").read_text())
     assert res["episodes"] == 2 and res["success_rate"] == 1.0
     assert "success 2/2" in capsys.readouterr().out
+    assert (tmp_path / "critic_map_ep0_step0.png").exists() is False  # the scripted push has no critic map
+    assert all(len(e["tilt_deg"]) == e["length"] for e in res["episodes_detail"])
+
+
+def test_run_pictures_tilt_says_when_no_push_tipped_the_object(tmp_path, capsys):
+    assert main(["run", "--policy", "scripted", "--episodes", "1", "--pictures", "tilt", "--out", str(tmp_path)]) == 0
+    assert "no episode tilted the object" in capsys.readouterr().out

@@ -26,7 +26,13 @@ def add_parser(subparsers) -> None:
                    help="goal flow from ground truth, or from registration to a goal cloud recorded at reset")
     p.add_argument("--out", type=out_dir, default="run_out", help="folder for critic-map PNGs and results")
     p.add_argument("--meshcat", action="store_true", help="show the scene and critic maps live in Meshcat")
+    p.add_argument("--pictures", choices=["first", "tilt"], default="first",
+                   help="critic-map PNGs of episode 0, or of the first episode in which one push tilted "
+                        f"the object by >= {TILT_PICTURE_DEG:.0f} degrees (a tip over or a flip; 6D goals)")
     p.set_defaults(func=run_command)
+
+
+TILT_PICTURE_DEG = 45.0
 
 
 def _policy(args):
@@ -64,6 +70,17 @@ def run_command(args: argparse.Namespace) -> int:
         return 2
 
 
+def _picture_episode(res, i: int, out: Path) -> bool:
+    """One critic-map PNG per decision of episode i, titled with the tilt that push caused."""
+    from hacman_drake.viz.critic_map import plot_critic_map
+
+    for k, cmap in enumerate(res.critic_maps):
+        if cmap is not None:
+            tilt = f", object tilted {res.tilt_deg[k]:.0f} deg" if k < len(res.tilt_deg) else ""
+            plot_critic_map(cmap, out / f"critic_map_ep{i}_step{k}.png", f"episode {i}, decision {k}{tilt}")
+    return True
+
+
 def _run_episodes(args: argparse.Namespace) -> int:
     import json
 
@@ -73,7 +90,7 @@ def _run_episodes(args: argparse.Namespace) -> int:
     from hacman_drake.objects.dataset import load_object_set
     from hacman_drake.policy.run_loop import PolicyRunner
     from hacman_drake.scenario import load_scenario
-    from hacman_drake.viz.critic_map import plot_critic_map, show_critic_map
+    from hacman_drake.viz.critic_map import show_critic_map
 
     name, policy = _policy(args)
     variant = dict(VARIANT_CONFIGS[args.variant])
@@ -91,7 +108,7 @@ def _run_episodes(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"run: {name}, object set {args.object}, variant {args.variant}, {args.episodes} episodes")
-    results = []
+    results, pictured = [], False
     for i in range(args.episodes):
         rng = np.random.default_rng(args.seed + i)
         episode = sample_episode(objects, config.task, scenario.bin_bounds, config.placement_margin, config.planar_goal_range, rng)
@@ -102,12 +119,14 @@ def _run_episodes(args: argparse.Namespace) -> int:
         print(f"episode {i} (seed {args.seed + i}, {res.object_name}): steps {res.steps}, "
               f"final goal distance {100 * res.goal_distance:.1f} cm, success {res.success}"
               + (f" ({res.failure})" if res.failure else "") + truth)
-        if i == 0:
-            for k, cmap in enumerate(res.critic_maps):
+        if i == 0 and meshcat is not None:
+            for cmap in res.critic_maps:
                 if cmap is not None:
-                    plot_critic_map(cmap, out / f"critic_map_ep0_step{k}.png", f"episode 0, decision {k}")
-                    if meshcat is not None:
-                        show_critic_map(meshcat, cmap)
+                    show_critic_map(meshcat, cmap)
+        if not pictured and (args.pictures == "first" or res.max_tilt_deg >= TILT_PICTURE_DEG):
+            pictured = _picture_episode(res, i, out)
+    if not pictured:
+        print(f"no episode tilted the object by >= {TILT_PICTURE_DEG:.0f} degrees in one push; no critic-map PNGs")
     stats = summarize([r.record() for r in results])
     k, k_true, n = stats["successes"], stats["actual_successes"], stats["episodes"]
     lo, hi = stats["ci95"]
@@ -119,7 +138,8 @@ def _run_episodes(args: argparse.Namespace) -> int:
         "actual_success_rate": stats["actual_success_rate"], "actual_ci95": stats["actual_ci95"],
         "mean_final_goal_distance_m": float(np.nanmean([r.goal_distance for r in results])),
         "per_category": stats["per_category"],
-        "episodes_detail": [{"seed": args.seed + i, **r.record()} for i, r in enumerate(results)],
+        "episodes_detail": [{"seed": args.seed + i, **r.record(), "tilt_deg": [round(t, 1) for t in r.tilt_deg]}
+                            for i, r in enumerate(results)],
     }
     (out / "run_results.json").write_text(json.dumps(summary, indent=2))
     if args.goal_source == "registration":

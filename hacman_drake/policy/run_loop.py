@@ -41,6 +41,12 @@ class EpisodeResult:
     true_goal_distance: float
     critic_maps: list  # one CriticMap per decision (None for policies without one)
     observations: list  # the observation (dict, with flow) each decision saw
+    tilt_deg: list = dc.field(default_factory=list)  # per decision: how far the object's up axis turned
+
+    @property
+    def max_tilt_deg(self) -> float:
+        """The largest tilt of one step: ~0 for planar pushes, >= 45 for a tip over, ~90 for a flip."""
+        return max(self.tilt_deg, default=0.0)
 
     def record(self) -> dict:
         """The episode as a record for task.summary.summarize."""
@@ -95,7 +101,7 @@ class PolicyRunner:
         critic_port = task.diagram.GetOutputPort("critic_map")
         distance_port = task.diagram.GetOutputPort("goal_distance")
         steps = executed = 0
-        failure, maps, frames = "", [], []
+        failure, maps, frames, tilts = "", [], [], []
         distance = float(distance_port.Eval(root)[0])
         while steps < cfg.max_steps:
             try:
@@ -111,7 +117,9 @@ class PolicyRunner:
                 if keep_frames:  # the observation the decision was made on
                     frames.append(cmap.observation if cmap is not None else
                                   task.diagram.GetOutputPort("observation_with_flow").Eval(root).as_dict())
+                up_before = world.object_pose()[:3, 2].copy()
                 outcome = drive_until_idle(world)
+                tilts.append(_angle_deg(up_before, world.object_pose()[:3, 2]))
             except SimulationError:
                 failure = "simulation_error"
                 break
@@ -127,4 +135,8 @@ class PolicyRunner:
         truth = estimate_goal_flow(world.observe(), X_WO=world.object_pose(), X_WG=episode.X_WG)
         true_success = bool(not failure and rules.is_success(truth.distance, cfg.success_threshold))
         return EpisodeResult(episode.spec.name, episode.spec.category, steps, success, distance, failure, executed,
-                             true_success, truth.distance, maps, frames)
+                             true_success, truth.distance, maps, frames, tilts)
+
+
+def _angle_deg(u: np.ndarray, v: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(np.dot(u, v), -1.0, 1.0))))

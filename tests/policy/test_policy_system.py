@@ -44,6 +44,20 @@ def test_scripted_policy_closes_the_loop_inside_the_simulator():
         res = runner.run_episode(ep)
         assert res.steps >= 1 and res.executed >= 1 and res.failure == ""
         assert res.success and res.goal_distance < 0.03
+        # planar pushes slide the cube: one tilt per decision, each a few degrees at most
+        assert len(res.tilt_deg) == res.steps and res.max_tilt_deg < 10.0
+
+
+def test_tilt_is_the_turn_of_the_objects_up_axis():
+    from pydrake.math import RollPitchYaw, RotationMatrix
+
+    from hacman_drake.policy.run_loop import _angle_deg
+
+    up = np.array([0.0, 0.0, 1.0])
+    tipped = RotationMatrix(RollPitchYaw(0.0, np.pi / 2, 0.3)).matrix()[:, 2]  # onto a side face
+    assert abs(_angle_deg(up, tipped) - 90.0) < 1e-6
+    spun = RotationMatrix(RollPitchYaw(0.0, 0.0, 2.0)).matrix()[:, 2]  # a planar turn is no tilt
+    assert _angle_deg(up, spun) < 1e-6
 
 
 def test_checkpoint_policy_system_decides_once_per_primitive(untrained_checkpoint, tmp_path):
