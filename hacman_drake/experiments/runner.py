@@ -4,12 +4,16 @@ machine's local Ray or, with `address`, on a Ray cluster.
 Nothing here schedules or retries by itself: Tune places trials on the CPUs it has
 (`cpus_per_trial` each), retries a crashed trial (`max_failures`), and `Tuner.restore` picks an
 interrupted experiment up where it stopped. Each trial also resumes its own training from its
-last checkpoint (experiments/trial.py), so no finished work is redone.
+last checkpoint (experiments/trial.py), so no finished work is redone. A Tune experiment is
+named by the grid it runs: grow a grid (more methods, seeds or steps) and the next run is a new
+experiment over the same trial folders, in which the finished trials return at once.
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
+import hashlib
+import json
 import os
 from pathlib import Path
 
@@ -28,6 +32,12 @@ def _trainable(config: dict) -> None:
     tune.report({**{f"success_{k}": v for k, v in result["success"].items()}, "trial": spec.key})
 
 
+def experiment_name(grid: Grid) -> str:
+    """The Tune experiment of this exact grid (a restored experiment keeps the trials it was made with)."""
+    digest = hashlib.sha1(json.dumps(dc.asdict(grid), sort_keys=True).encode()).hexdigest()[:10]
+    return f"tune-{digest}"
+
+
 def run_grid(grid: Grid, out: str | Path, address: str | None = None, num_cpus: int | None = None,
              device: str = "cpu", max_failures: int = 2) -> Path:
     """Run every trial of `grid` under `out` (resuming what is there); return `out`."""
@@ -43,14 +53,15 @@ def run_grid(grid: Grid, out: str | Path, address: str | None = None, num_cpus: 
         ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False)
     try:
         trainable = tune.with_resources(_trainable, {"cpu": grid.cpus_per_trial})
-        path = str(out / "ray" / "tune")
+        name = experiment_name(grid)
+        path = str(out / "ray" / name)
         if tune.Tuner.can_restore(path):
             tuner = tune.Tuner.restore(path, trainable, resume_errored=True)
         else:
             space = {"grid": dc.asdict(grid), "root": str(out), "device": device,
                      "trial": tune.grid_search([dc.asdict(t) for t in grid.trials()])}
             tuner = tune.Tuner(trainable, param_space=space, run_config=tune.RunConfig(
-                storage_path=str(out / "ray"), name="tune", verbose=0,
+                storage_path=str(out / "ray"), name=name, verbose=0,
                 failure_config=tune.FailureConfig(max_failures=max_failures)))
         results = tuner.fit()
         errors = [str(r.error) for r in results if r.error is not None]

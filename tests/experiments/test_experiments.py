@@ -75,6 +75,18 @@ def test_tiny_grid_runs_through_ray_and_resumes(tmp_path):
     before = {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
     run_grid(grid, tmp_path, num_cpus=2)
     assert before == {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
+    # a grown grid is a new Tune experiment over the same folders: only the new trial trains
+    grown = Grid(**{**TINY, "seeds": [0, 1, 2]})
+    run_grid(grown, tmp_path, num_cpus=2)
+    assert before == {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
+    assert len(list((tmp_path / "trials").glob("*/*/seed*/result.json"))) == 6
+
+
+def test_each_grid_has_its_own_tune_experiment():
+    from hacman_drake.experiments.runner import experiment_name
+
+    assert experiment_name(Grid(**TINY)) == experiment_name(Grid(**TINY))
+    assert experiment_name(Grid(**TINY)) != experiment_name(Grid(**{**TINY, "seeds": [0, 1, 2]}))
 
 
 def test_shipped_grid_files_load():
