@@ -66,6 +66,8 @@ def run_primitive(world: World, command: PrimitiveCommand, max_iterations: int =
     world.command(command)
     world.advance_to(t_start + period * 1.0001)  # the executor latches the command
     phase = ex.phase(world.executor_context())
+    if command.delta and phase == Phase.PUSH:  # a delta motion has no pre-contact to answer
+        return _drive(world, max_iterations, t_start)
     if phase != Phase.PRECONTACT_REQUEST:
         raise RuntimeError(f"executor did not take command {command.command_id} (phase {phase.name})")
     return drive_until_idle(world, max_iterations, t_start=t_start)
@@ -83,6 +85,13 @@ def drive_until_idle(world: World, max_iterations: int = 1000, t_start: float | 
         ex.acknowledge_precontact(ctx, reached=False)
         return PrimitiveOutcome(False, "pre-contact pose in collision", world.time - t_start)
     ex.acknowledge_precontact(ctx, reached=True)
+    return _drive(world, max_iterations, t_start)
+
+
+def _drive(world: World, max_iterations: int, t_start: float) -> PrimitiveOutcome:
+    """Advance phase by phase until idle, answering HOME_REQUEST and ending a still settle early."""
+    ex = world.executor
+    period = ex.config.update_period
     for _ in range(max_iterations):
         ctx = world.executor_context()
         phase = ex.phase(ctx)

@@ -63,12 +63,20 @@ class PrimitiveConfig:
 
 @dc.dataclass
 class PrimitiveCommand:
-    """One action for the executor; `command_id` must change for a new action to start."""
+    """One action for the executor; `command_id` must change for a new action to start.
+
+    `precontact_offset` > 0 replaces the config's for this command (Regress Contact Location
+    approaches from the top at the object's size). `delta`: No Contact Location's action, the
+    pushes start where the gripper is held (contact_W/normal_W unused): no pre-contact, no retreat,
+    no home; the gripper stays at the end of its motion.
+    """
 
     command_id: int
     contact_W: np.ndarray
     normal_W: np.ndarray
     motion: np.ndarray
+    precontact_offset: float = 0.0
+    delta: bool = False
 
 
 @dc.dataclass(frozen=True)
@@ -99,10 +107,10 @@ class _Plan:
     Segments interpolate 6-D poses (x y z roll pitch yaw) from `start` to `end` over [t0, t1].
     """
 
-    SIZE = 28
+    SIZE = 30
     _SLICES = {"start": slice(6, 12), "end": slice(12, 18), "contact": slice(18, 21), "normal": slice(21, 24),
                "motion": slice(24, 27)}
-    _SCALARS = {"t0": 1, "t1": 2, "command_id": 3, "executed": 4, "pushes": 5, "leg": 27}
+    _SCALARS = {"t0": 1, "t1": 2, "command_id": 3, "executed": 4, "pushes": 5, "leg": 27, "offset": 28, "delta": 29}
 
     def __init__(self, vector: np.ndarray):
         object.__setattr__(self, "v", vector)
@@ -228,6 +236,11 @@ class PrimitiveExecutor(LeafSystem):
         assert plan.phase == Phase.SETTLE, "not settling"
         self._enter(plan, Phase.IDLE, context.get_time(), 0.0)
 
+    def hold(self, context: Context, pose6: np.ndarray) -> None:
+        """Hold the gripper at pose6 while idle (the driver placed it there: delta mode's start)."""
+        assert self._plan_view(context).phase == Phase.IDLE, "hold() while a command runs"
+        self._hold(context, np.asarray(pose6, float))
+
     # -- internals --------------------------------------------------------------------------------
     def _hold(self, context: Context, pose6: np.ndarray) -> None:
         context.get_mutable_discrete_state(self._desired).SetFromVector(np.r_[pose6, np.zeros(6)])
@@ -242,8 +255,9 @@ class PrimitiveExecutor(LeafSystem):
         return np.r_[p, self._tool_rpy(plan)]
 
     def _precontact_pose(self, plan: _Plan) -> np.ndarray:
-        """`precontact_offset` out along the contact normal, in the tool orientation."""
-        return self._at(plan, plan.contact + self._config.precontact_offset * plan.normal)
+        """`precontact_offset` (the command's, if it gave one) out along the contact normal, in the tool orientation."""
+        offset = plan.offset if plan.offset > 0 else self._config.precontact_offset
+        return self._at(plan, plan.contact + offset * plan.normal)
 
     @staticmethod
     def _enter(plan: _Plan, phase: Phase, t: float, duration: float) -> None:
@@ -303,8 +317,16 @@ class PrimitiveExecutor(LeafSystem):
         plan.motion = np.clip(cmd.motion, -1.0, 1.0)
         plan.executed = 0.0
         plan.pushes = 0
+        plan.offset = float(getattr(cmd, "precontact_offset", 0.0) or 0.0)
+        plan.delta = float(bool(getattr(cmd, "delta", False)))
         t = context.get_time()
-        if self._config.precontact_mode == "move":
+        if plan.delta > 0.5:  # from the held pose, straight into the pushes
+            held = discrete_state.get_mutable_vector(self._desired).get_value()[:6].copy()
+            plan.contact = held[:3]
+            plan.normal = np.array([0.0, 0.0, 1.0])
+            plan.executed = 1.0
+            self._advance(plan, Phase.APPROACH, t)
+        elif self._config.precontact_mode == "move":
             plan.executed = 1.0
             desired = discrete_state.get_mutable_vector(self._desired).get_value()
             self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), self._precontact_pose(plan))
@@ -328,6 +350,8 @@ class PrimitiveExecutor(LeafSystem):
             start = plan.contact + k * delta
             plan.pushes = k + 1
             self._segment(plan, Phase.PUSH, t, cfg.push_duration, self._at(plan, start), self._at(plan, start + delta))
+        elif phase == Phase.PUSH and plan.delta > 0.5:  # delta mode: stay where the motion ended
+            self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
         elif phase == Phase.PUSH:
             end = plan.end
             up = end[:3] + cfg.retreat_distance * (0.5 * plan.normal + np.array([0.0, 0.0, 1.0]))

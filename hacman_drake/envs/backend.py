@@ -55,6 +55,17 @@ class WorldBackend:
         self.timing["sim_seconds"] += outcome.sim_seconds
         return outcome
 
+    def place_gripper(self, pose6: np.ndarray) -> None:
+        """Teleport the gripper to pose6 at rest and have the idle executor hold it there (the
+        delta action mode's start above the object)."""
+        self.world.set_gripper(np.asarray(pose6, float))
+        self.world.executor.hold(self.world.executor_context(), pose6)
+        self.world.initialize()
+
+    def gripper_pose(self) -> np.ndarray:
+        """The gripper's pose now (x y z roll pitch yaw)."""
+        return self.world.gripper_pose()
+
     def observe(self) -> Observation:
         return self.world.observe(self.timing)
 

@@ -19,6 +19,7 @@ import numpy as np
 from hacman_drake.config_checks import check_env_config
 from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
+from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.backend import WorldBackend
 from hacman_drake.envs.spaces import OBS_KEYS, action_space, check_can_step, observation_space, validate_action
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
@@ -61,6 +62,13 @@ class PoseAlignmentConfig:
     registration: RegistrationConfig = dc.field(default_factory=RegistrationConfig)
     perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)
     primitive: PrimitiveConfig = dc.field(default_factory=PrimitiveConfig)
+    # The baselines (App. B; envs/action_modes.py): "point" (HACMan), "regress" (a location in the
+    # object's bounding box + motion) or "delta" (a gripper motion from where it is, no pre-contact)
+    action_mode: str = "point"
+    # lambda_dist of the gripper-to-object distance term in the reward ("delta" mode only)
+    ee_distance_weight: float = 0.0
+    # Add obs["state"]: object pose, goal pose (+ gripper pose in "delta" mode), 7 numbers each
+    state_obs: bool = False
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -69,6 +77,12 @@ class PoseAlignmentConfig:
             raise ValueError(f"unknown goal_source {self.goal_source!r}; choose ground_truth or registration")
         if self.engine not in ENGINES:
             raise ValueError(f"unknown engine {self.engine!r}; choose one of {ENGINES}")
+        modes.check_action_mode(self.action_mode)
+        if self.ee_distance_weight and self.action_mode != "delta":
+            raise ValueError("ee_distance_weight is the delta action mode's reward term; set action_mode=delta")
+        if self.action_mode == "delta" and self.primitive.precontact_mode != "teleport":
+            raise ValueError("action_mode=delta places the gripper above the object at reset (a simulator "
+                             "teleport); it needs primitive.precontact_mode=teleport")
         check_env_config(self)  # finite, non-negative, ordered values; raises ConfigError naming the key
 
 
@@ -90,8 +104,11 @@ class PoseAlignmentEnv(gym.Env):
         self._objects = _load_objects(self.config.object_set)
         n = self.config.perception.num_object_points + self.config.perception.num_background_points
         self.observation_space = observation_space(n)
+        if self.config.state_obs:
+            self.observation_space["state"] = modes.state_space(self.config.action_mode)
         # Object points fill the first num_object_points slots (perception's layout).
-        self.action_space = action_space(n, self.config.perception.num_object_points)
+        self.action_space = modes.mode_action_space(self.config.action_mode,
+                                                    action_space(n, self.config.perception.num_object_points))
         self.backend: WorldBackend = _make_backend(self.config, self.scenario, meshcat)
         self._spec = None
         self._scale = 1.0
@@ -136,20 +153,18 @@ class PoseAlignmentEnv(gym.Env):
         if self.config.goal_source == "registration":
             self._goal_cloud = self._record_goal_cloud(sampling_seed)
         self.backend.reset(X_WO0, sampling_seed)
+        if cfg.action_mode == "delta":  # the gripper starts above the object (App. B)
+            seen = self.backend.observe()
+            centre, half = modes.object_bbox(seen.points_n3, seen.object_points_mask, seen.valid_n)
+            self.backend.place_gripper(modes.delta_start(centre, half))
         self._steps = 0
         obs = self._observe()
         return obs, self._info(obs, executed=True, reason="reset")
 
     def step(self, action: dict):
         check_can_step(self._obs is not None, self._episode_over, self._closed)
-        idx, motion = validate_action(action, self._obs)
         self._command_id += 1
-        cmd = PrimitiveCommand(
-            self._command_id,
-            self._obs["points"][idx].astype(float),
-            self._obs["normals"][idx].astype(float),
-            motion,
-        )
+        cmd = self._command(action)
         failure = ""
         try:
             outcome = self.backend.execute(cmd)
@@ -157,7 +172,7 @@ class PoseAlignmentEnv(gym.Env):
             outcome = PrimitiveOutcome(False, f"simulation error: {err}", 0.0)
             failure = "simulation_error"
         self._steps += 1
-        obs = self._observe() if not failure else {k: self._obs[k] for k in OBS_KEYS}
+        obs = self._observe() if not failure else self._public(self._obs)
         info = self._info(obs, outcome.executed, outcome.reason)
         if not failure:
             failure = rules.step_failure(self.object_pose()[:3, 3], self.scenario.bin_bounds,
@@ -167,7 +182,35 @@ class PoseAlignmentEnv(gym.Env):
         terminated = bool(info["success"] or failure)
         truncated = bool(not terminated and self._steps >= self.config.max_steps)
         self._episode_over = terminated or truncated
-        return obs, rules.reward(info["goal_distance"]), terminated, truncated, info
+        reward = rules.reward(info["goal_distance"])
+        if self.config.action_mode == "delta" and self.config.ee_distance_weight:
+            info["ee_distance_term"] = modes.ee_distance_term(self.backend.gripper_pose()[:3], obs["points"],
+                                                              obs["object_mask"], obs["valid"],
+                                                              self.config.ee_distance_weight)
+            reward += info["ee_distance_term"]
+        return obs, reward, terminated, truncated, info
+
+    def _command(self, action: dict) -> PrimitiveCommand:
+        """The executor command of an action in this env's action mode (InvalidActionError if bad)."""
+        mode, obs = self.config.action_mode, self._obs
+        if mode == "regress":
+            location, motion = modes.validate_regress(action)
+            centre, half = modes.object_bbox(obs["points"], obs["object_mask"], obs["valid"])
+            contact, normal, offset = modes.regress_contact(location, centre, half)
+            return PrimitiveCommand(self._command_id, contact, normal, motion, precontact_offset=offset)
+        if mode == "delta":
+            motion = modes.validate_delta(action)
+            return PrimitiveCommand(self._command_id, np.zeros(3), np.array([0.0, 0.0, 1.0]), motion, delta=True)
+        idx, motion = validate_action(action, obs)
+        return PrimitiveCommand(self._command_id, obs["points"][idx].astype(float),
+                                obs["normals"][idx].astype(float), motion)
+
+    def _public(self, obs: dict) -> dict[str, np.ndarray]:
+        """What the env hands out: the contract's arrays (+ "state" with state_obs)."""
+        out = {k: obs[k] for k in OBS_KEYS}
+        if self.config.state_obs:
+            out["state"] = obs["state"]
+        return out
 
     def close(self) -> None:
         self._closed = True
@@ -211,8 +254,11 @@ class PoseAlignmentEnv(gym.Env):
         self._flow = truth if self._goal_cloud is None else estimate_goal_flow(
             observation, goal_cloud_m3=self._goal_cloud, registration_config=self.config.registration)
         obs = observation.with_flow(self._flow.flow_n3).as_dict()
+        if self.config.state_obs:
+            X_WE = modes.pose6_to_matrix(self.backend.gripper_pose()) if self.config.action_mode == "delta" else None
+            obs["state"] = modes.state_vector(X_WO, self._X_WG, X_WE)
         self._obs = obs
-        return {k: obs[k] for k in OBS_KEYS}
+        return self._public(obs)
 
     def _info(self, obs: dict, executed: bool, reason: str) -> dict[str, Any]:
         d = self._flow.distance if self._flow is not None else mean_flow_distance(obs["flow"], obs["object_mask"])
@@ -248,6 +294,7 @@ class PoseAlignmentEnv(gym.Env):
 def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> WorldBackend:
     if config.engine == "mujoco":
         from hacman_drake.twin.backend import MujocoBackend
+        # the twin runs the same executor and driver, so the baselines' action modes run there too
 
         return MujocoBackend(scenario, config.perception, config.primitive, config.reset_settle)
     from hacman_drake.envs.drake_backend import DrakeBackend

@@ -10,6 +10,11 @@ learner can be checked for learning in minutes. Push model (deliberately simple,
 Reward is -mean distance between corresponding object points and their goal (paper App. A); success
 when below `success_threshold`; episodes end on success, on leaving the bin (terminated) or at
 `max_steps` (truncated).
+
+The baselines' action modes (envs/action_modes.py) run here with the same push model: "regress"
+pushes at the box surface point nearest the location scaled into the observed bounding box;
+"delta" moves a gripper point from where it is (from above the box at reset), and pushes the
+box when its motion ends inside it, at the surface point nearest where the motion began.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.spaces import action_space, check_can_step, observation_space, validate_action
 
 
@@ -46,7 +52,12 @@ class ToyPushEnv(gym.Env):
                  num_background_points: int = 100, action_scale: float = 0.06, max_steps: int = 10,
                  success_threshold: float = 0.03, goal_translation=(0.05, 0.15), goal_yaw: float = np.pi / 4,
                  bin_half_size: float = 0.3, reward_scale: float = 1.0, seed: int | None = None,
-                 object_set: str = "train"):
+                 object_set: str = "train", action_mode: str = "point", ee_distance_weight: float = 0.0,
+                 state_obs: bool = False):
+        modes.check_action_mode(action_mode)
+        if ee_distance_weight and action_mode != "delta":
+            raise ValueError("ee_distance_weight is the delta action mode's reward term; set action_mode=delta")
+        self.action_mode, self.ee_distance_weight, self.state_obs = action_mode, float(ee_distance_weight), state_obs
         self.six_d = six_d
         self.h = np.asarray(half_extents, float)
         self.n_obj, self.n_bg = num_object_points, num_background_points
@@ -57,9 +68,12 @@ class ToyPushEnv(gym.Env):
         self.bin_half, self.reward_scale = bin_half_size, reward_scale
         self.object_set = object_set
         self.observation_space = observation_space(self.n)
+        if state_obs:
+            self.observation_space["state"] = modes.state_space(action_mode)
         # Object points fill the first n_obj slots of every observation, so the space is exact:
         # action_space.sample() always names an object point.
-        self.action_space = action_space(self.n, self.n_obj)
+        self.action_space = modes.mode_action_space(action_mode, action_space(self.n, self.n_obj))
+        self.gripper = np.zeros(3)
         self._rng = np.random.default_rng(seed)
         self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
         self._obs: dict | None = None
@@ -110,7 +124,17 @@ class ToyPushEnv(gym.Env):
         self.steps = 0
         self._episode_over = False
         self._obs = self._observe()
+        if self.action_mode == "delta":  # start above the object, as the Drake env
+            centre, half = modes.object_bbox(self._obs["points"], self._obs["object_mask"], self._obs["valid"])
+            self.gripper = modes.delta_start(centre, half)[:3]
+            self._add_state(self._obs)
         return self._obs, self._info(False)
+
+    def _add_state(self, obs: dict) -> None:
+        if self.state_obs:
+            X = lambda p, r: np.block([[r, p[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])  # noqa: E731
+            X_WE = X(self.gripper, np.eye(3)) if self.action_mode == "delta" else None
+            obs["state"] = modes.state_vector(X(self.pos, self.rot), X(self.goal_pos, self.goal_rot), X_WE)
 
     def _observe(self) -> dict[str, np.ndarray]:
         world_n = self._body_nrm @ self.rot.T
@@ -134,7 +158,9 @@ class ToyPushEnv(gym.Env):
         pts[bg, :2] = self._rng.uniform(-self.bin_half, self.bin_half, size=(self.n_bg, 2))
         nrm[bg, 2] = 1.0
         valid[bg] = 1.0
-        return {"points": pts, "normals": nrm, "flow": flow, "object_mask": mask, "valid": valid}
+        obs = {"points": pts, "normals": nrm, "flow": flow, "object_mask": mask, "valid": valid}
+        self._add_state(obs)
+        return obs
 
     def _info(self, executed: bool) -> dict[str, Any]:
         d = self.goal_distance()
@@ -143,10 +169,7 @@ class ToyPushEnv(gym.Env):
 
     def step(self, action: dict):
         check_can_step(self._obs is not None, self._episode_over, self._closed)
-        idx, motion = validate_action(action, self._obs)
-        c, n = self._obs["points"][idx].astype(float), self._obs["normals"][idx].astype(float)
-        d = self.action_scale * motion
-        executed = self._push(c, n, d)
+        executed = self._act(action)
         self.steps += 1
         self._obs = self._observe()
         info = self._info(executed)
@@ -155,12 +178,47 @@ class ToyPushEnv(gym.Env):
         terminated = bool(info["success"] or out_of_bin)
         truncated = (not terminated) and self.steps >= self.max_steps
         reward = -self.reward_scale * info["goal_distance"]
+        if self.action_mode == "delta" and self.ee_distance_weight:
+            info["ee_distance_term"] = modes.ee_distance_term(self.gripper, self._obs["points"], self._obs["object_mask"],
+                                                              self._obs["valid"], self.ee_distance_weight)
+            reward += self.reward_scale * info["ee_distance_term"]
         self._episode_over = terminated or truncated
         return self._obs, reward, terminated, truncated, info
 
     def close(self) -> None:
         self._closed = True
         super().close()
+
+    def _act(self, action: dict) -> bool:
+        """Run an action in this env's mode; True if it moved the box."""
+        if self.action_mode == "regress":
+            location, motion = modes.validate_regress(action)
+            centre, half = modes.object_bbox(self._obs["points"], self._obs["object_mask"], self._obs["valid"])
+            contact, _, _ = modes.regress_contact(location, centre, half)
+            c, n = self._nearest_surface(contact)
+            return self._push(c, n, self.action_scale * motion)
+        if self.action_mode == "delta":
+            d = self.action_scale * modes.validate_delta(action)
+            start, self.gripper = self.gripper, self.gripper + d
+            inside = np.all(np.abs(self.rot.T @ (self.gripper - self.pos)) < self.h)
+            if not inside:
+                return False
+            c, n = self._nearest_surface(start)
+            return self._push(c, n, d)
+        idx, motion = validate_action(action, self._obs)
+        c, n = self._obs["points"][idx].astype(float), self._obs["normals"][idx].astype(float)
+        return self._push(c, n, self.action_scale * motion)
+
+    def _nearest_surface(self, p_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The box face point nearest p (world) on the face p lies most beyond, and its outward normal."""
+        u = self.rot.T @ (np.asarray(p_W, float) - self.pos)
+        axis = int(np.argmax(np.abs(u) / self.h))
+        sign = 1.0 if u[axis] >= 0 else -1.0
+        c = np.clip(u, -self.h, self.h)
+        c[axis] = sign * self.h[axis]
+        n = np.zeros(3)
+        n[axis] = sign
+        return self.rot @ c + self.pos, self.rot @ n
 
     def _push(self, c: np.ndarray, n: np.ndarray, d: np.ndarray) -> bool:
         norm = np.linalg.norm(d)

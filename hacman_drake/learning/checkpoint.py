@@ -169,11 +169,12 @@ def load_trainer_state(folder: Path) -> dict:
 
 
 def load_policy(path: str | Path, device: str | torch.device = "cpu"):
-    """(HybridTD3 with loaded weights, config, meta): what `eval` and `demo` need, nothing else."""
-    from hacman_drake.learning.hybrid_td3 import HybridTD3
+    """(the config's learner with loaded weights, config, meta): what `eval` and `demo` need, nothing else.
+    HybridTD3 for HACMan and its ablations, ContinuousTD3 for the baselines (learning/agents.py)."""
+    from hacman_drake.learning.agents import make_agent
 
     _, cfg, weights, meta = load_checkpoint(path)
-    agent = HybridTD3(cfg, device=device)
+    agent = make_agent(cfg, device=device)
     try:
         agent.load_state_dict(weights, weights_only=True)
     except RuntimeError as err:

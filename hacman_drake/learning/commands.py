@@ -46,7 +46,8 @@ def add_parser(subparsers) -> None:
                    help="config override, e.g. --set algo.initial_steps=500 (repeatable)")
     t.add_argument("--ablation", default=None,
                    help="method other than HACMan: greedy | random-location | no-actor-map | goal-pc | goal-transform "
-                        "| global-query (configs.ABLATIONS; regress-location / no-location are not built yet)")
+                        "| global-query | regress-location | regress-location-state | no-location | no-location-state "
+                        "(configs.ABLATIONS; the baselines set the env's action mode and state observation themselves)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
     t.add_argument("--ray", metavar="ADDRESS", default=None,
@@ -174,7 +175,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.learning.checkpoint import CheckpointError, load_policy, resolve
     from hacman_drake.learning.collect import make_collector
     from hacman_drake.learning.evaluate import add_subset_row, format_table, run_episodes, summarize, write_report
-    from hacman_drake.learning.location_policy import HybridPolicy
+    from hacman_drake.learning.agents import env_options, make_policy
     from hacman_drake.objects.dataset import common_categories, object_set_for_split, object_set_members
 
     device = args.device or _default_device()
@@ -188,6 +189,10 @@ def run_eval(args: argparse.Namespace) -> int:
         return _fail("eval", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     overrides = dict(meta.get("env_overrides") or {})
     overrides.update(_kv(args.env_opt))
+    try:
+        overrides = env_options(cfg, overrides)  # a baseline's action mode (and state observation)
+    except ValueError as err:
+        return _fail("eval", str(err))
     train_set = overrides.get("object_set") or variant_object_set(variant)
     if args.split:
         overrides["object_set"] = object_set_for_split(train_set, args.split)
@@ -203,7 +208,7 @@ def run_eval(args: argparse.Namespace) -> int:
     collector = make_collector(variant, min(args.workers, args.episodes), args.seed, overrides,
                                processes=not args.in_process)
     try:
-        records = run_episodes(HybridPolicy(agent, cfg.network, cfg.algo), collector, cfg.obs, args.episodes,
+        records = run_episodes(make_policy(agent, cfg), collector, cfg.obs, args.episodes,
                                np.random.default_rng(args.seed))
     finally:
         collector.close()

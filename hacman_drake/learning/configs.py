@@ -60,6 +60,9 @@ class ObsConfig:
     # "flow" (the paper's); ablations (App. C): "goal_pc" (the goal cloud beside the observed one,
     # told apart by a label) and "goal_transform" (the goal transform, 7 numbers, at each object point)
     goal_encoding: str = "flow"
+    # "points" (HACMan and the point-cloud baselines) or "state" (the state baselines, App. B: object
+    # and goal pose, + gripper pose with contact_mode "none", 7 numbers each, into an MLP)
+    input: str = "points"
 
 
 @dataclass
@@ -84,8 +87,17 @@ class AlgoConfig:
     reward_scale: float = 1.0
     # "softmax" (HACMan) or "random" ("Random Location" ablation: uniform over object points)
     location_policy: str = "softmax"
-    # "point" (HACMan). "regress" / "none" are the baselines of a later issue.
+    # "point" (HACMan: a contact point chosen from the cloud), "regress" (Regress Contact Location:
+    # the actor outputs a location in the object's bounding box + motion, App. B) or "none" (No
+    # Contact Location: a delta gripper motion per step; the env runs its action_mode "delta").
+    # "regress"/"none" train a continuous TD3 on a global feature (learning/continuous_td3.py).
     contact_mode: str = "point"
+    # Weight of the paper's gripper-to-object distance penalty (App. B, lambda_dist); the env applies
+    # it (PoseAlignmentConfig.ee_distance_weight) and only with contact_mode "none".
+    ee_distance_weight: float = 0.0
+    # Target networks update every this many critic updates; 0 = with the actor (policy_delay), as
+    # HACMan. The baselines with the actor at 0.25 per env step keep the paper's 0.5 target rate.
+    target_update_every: int = 0
     grad_clip: float = 0.0  # 0 = off (paper has none); grad norms are logged either way
 
 
@@ -126,8 +138,20 @@ class Config:
                              f"got {self.network.point_features!r}")
         if o.goal_encoding not in ("flow", "goal_pc", "goal_transform"):
             raise ValueError(f"obs.goal_encoding must be flow, goal_pc or goal_transform, got {o.goal_encoding!r}")
-        if a.contact_mode != "point":
-            raise ValueError(f"algo.contact_mode={a.contact_mode!r} is not built yet; only 'point' is")
+        if a.contact_mode not in ("point", "regress", "none"):
+            raise ValueError(f"algo.contact_mode must be point, regress or none, got {a.contact_mode!r}")
+        if o.input not in ("points", "state"):
+            raise ValueError(f"obs.input must be 'points' or 'state', got {o.input!r}")
+        if o.input == "state" and a.contact_mode == "point":
+            raise ValueError("obs.input=state needs algo.contact_mode regress or none (a contact point is "
+                             "chosen from the point cloud)")
+        if a.contact_mode != "point" and (o.goal_encoding != "flow" or not self.network.actor_map
+                                          or self.network.point_features != "segmentation"
+                                          or a.location_policy != "softmax"):
+            raise ValueError(f"algo.contact_mode={a.contact_mode!r} is a baseline of its own; it does not combine "
+                             "with the goal-encoding, actor-map, point-feature or location-policy ablations")
+        if a.ee_distance_weight != 0.0 and a.contact_mode != "none":
+            raise ValueError("algo.ee_distance_weight applies to contact_mode 'none' only (App. B)")
         if not 0.0 <= a.gamma <= 1.0 or a.beta <= 0 or not 0.0 <= a.epsilon <= 1.0:
             raise ValueError("need 0<=gamma<=1, beta>0, 0<=epsilon<=1")
         if a.q_clamp[0] >= a.q_clamp[1]:
@@ -153,6 +177,9 @@ class Config:
                 raise ValueError(f"{key} must be an integer, got {value!r}")
             if value < low:
                 raise ValueError(f"{key} must be >= {low}, got {value}")
+        if isinstance(a.target_update_every, bool) or not isinstance(a.target_update_every, int) \
+                or a.target_update_every < 0:
+            raise ValueError(f"algo.target_update_every must be an integer >= 0, got {a.target_update_every!r}")
         positive = {"algo.lr": a.lr, "algo.tau": a.tau, "algo.beta": a.beta}
         for key, value in positive.items():
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -160,7 +187,7 @@ class Config:
         non_negative = {"algo.critic_updates_per_step": a.critic_updates_per_step,
                         "algo.exploration_noise": a.exploration_noise, "algo.target_noise": a.target_noise,
                         "algo.target_noise_clip": a.target_noise_clip, "algo.reward_scale": a.reward_scale,
-                        "algo.grad_clip": a.grad_clip}
+                        "algo.grad_clip": a.grad_clip, "algo.ee_distance_weight": a.ee_distance_weight}
         for key, value in non_negative.items():
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
                 raise ValueError(f"{key} must be a number >= 0, got {value!r}")
@@ -220,9 +247,10 @@ def cpu() -> Config:
 
 NAMED_CONFIGS = {"paper": Config, "cpu": cpu, "cpu-small": cpu_small}
 
-# Ablations of the paper (App. C) as overrides on any named config; same classes, no copies.
-# "regress-location" and "no-location" are named by the config field they need (algo.contact_mode)
-# and rejected by validate() until built.
+# Ablations (App. C) and baselines (App. B) as overrides on any named config; same trainer, env and
+# executor, no copies. The baselines' values are the paper's baseline table where it differs from
+# HACMan's: actor 0.25 per env step (policy_delay 8 of 2 critic updates per step) with targets kept
+# at 0.5 (every 4th critic update) for the point-cloud ones; lambda_dist 1 (point cloud), 5 (state).
 ABLATIONS: dict[str, list[str]] = {
     "greedy": ["algo.gamma=0.0"],
     "random-location": ["algo.location_policy=random"],
@@ -230,8 +258,11 @@ ABLATIONS: dict[str, list[str]] = {
     "goal-pc": ["obs.goal_encoding=goal_pc"],
     "goal-transform": ["obs.goal_encoding=goal_transform"],
     "global-query": ["network.point_features=global_query"],
-    "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8"],
-    "no-location": ["algo.contact_mode=none", "algo.policy_delay=8"],
+    "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8", "algo.target_update_every=4"],
+    "regress-location-state": ["algo.contact_mode=regress", "obs.input=state"],
+    "no-location": ["algo.contact_mode=none", "algo.policy_delay=8", "algo.target_update_every=4",
+                    "algo.ee_distance_weight=1.0"],
+    "no-location-state": ["algo.contact_mode=none", "obs.input=state", "algo.ee_distance_weight=5.0"],
 }
 
 
@@ -265,7 +296,9 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
 # a checkpoint written before a key existed may lack exactly these and nothing else.
 # absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained
-ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features"})
+# absent contact_mode-related keys = HACMan's (points input, no distance term, targets with the actor)
+ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features",
+                         "obs.input", "algo.ee_distance_weight", "algo.target_update_every"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

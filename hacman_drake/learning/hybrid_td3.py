@@ -118,6 +118,7 @@ class HybridTD3:
                "critic_grad_norm": critic_gn}
         if self.critic_updates % a.policy_delay == 0:
             out.update(self._actor_step(batch.obs))
+        if self.critic_updates % (a.target_update_every or a.policy_delay) == 0:
             self._soft_update()
         return out
 

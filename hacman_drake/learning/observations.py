@@ -45,11 +45,13 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
     out["object_mask"][:k] = obj[keep]
     out["valid"][:k] = valid[keep]
     out["index"][:k] = keep
+    if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
+        out["state"] = np.asarray(obs["state"], np.float32).copy()
     return out
 
 
 def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    keys = LEARNER_KEYS + tuple(k for k in FPS_KEYS if k in obs_list[0])
+    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state") if k in obs_list[0])
     return {k: np.stack([o[k] for o in obs_list]) for k in keys}
 
 

@@ -303,6 +303,25 @@ class GlobalSetAbstraction(nn.Module):
         return h.masked_fill(~valid_bm.unsqueeze(-1), float("-inf")).amax(dim=1)
 
 
+class PointNet2Cls(nn.Module):
+    """Classification-style PointNet++ (the point-cloud baselines, App. B): the set abstractions of
+    `PointNet2Seg` and no feature propagation; one global feature (B, global_dim) per cloud."""
+
+    def __init__(self, in_features: int, cfg: BackboneConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.sa1 = SetAbstraction(in_features, cfg.sa1_mlp)
+        self.sa2 = SetAbstraction(cfg.sa1_mlp[-1], cfg.sa2_mlp)
+        self.sa3 = GlobalSetAbstraction(cfg.sa2_mlp[-1], cfg.global_mlp)
+        self.global_dim = cfg.global_mlp[-1]
+
+    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+        p = plan
+        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
+        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
+        return self.sa3(x2, p.pos2_bm3, p.valid2_bm)
+
+
 class PointNet2Seg(nn.Module):
     """Segmentation-style PointNet++: per-point features (B, len(out_cols), out_dim) + global feature."""
 

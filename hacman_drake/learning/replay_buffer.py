@@ -45,7 +45,8 @@ def _zeros(shape: tuple[int, ...], dtype) -> np.ndarray:
     return np.frombuffer(mmap.mmap(-1, count * dtype.itemsize), dtype=dtype, count=count).reshape(shape)
 
 
-def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str,
+                state_dim: int = 0) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     m1, m2 = fps_sizes
     lay = {"xyz": ((n,), np.uint32), "box": ((2, 2, 3), np.float32),  # [object|rest][lo|span][xyz]
            "mask_bits": (((n + 7) // 8,), np.uint8), "valid_bits": (((n + 7) // 8,), np.uint8),
@@ -53,12 +54,14 @@ def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str) -> dict[str, tupl
            "slot_gen": ((), np.uint32)}
     lay["flow_map" if flow == "rigid" else "flow16"] = ((4, 3) if flow == "rigid" else (n, 3),
                                                         np.float32 if flow == "rigid" else np.float16)
+    if state_dim:  # the state baselines' pose vector
+        lay["state"] = ((state_dim,), np.float32)
     return lay
 
 
-def _transition_layout(n: int) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+def _transition_layout(n: int, action_dim: int = 3) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     return {"t_slot": ((2,), np.int32), "t_gen": ((2,), np.uint32),
-            "point": ((), np.int16 if n < 2 ** 15 else np.int32), "motion": ((3,), np.float32),
+            "point": ((), np.int16 if n < 2 ** 15 else np.int32), "motion": ((action_dim,), np.float32),
             "reward": ((), np.float32), "terminated": ((), np.bool_)}
 
 
@@ -114,9 +117,12 @@ def apply_flow_map(points: np.ndarray, flow_map: np.ndarray, obj: np.ndarray) ->
 
 class ReplayBuffer:
     def __init__(self, capacity: int, num_points: int, obs_capacity: int | None = None,
-                 fps_sizes: tuple[int, int] | None = None, backbone=None, flow: str = "rigid"):
+                 fps_sizes: tuple[int, int] | None = None, backbone=None, flow: str = "rigid",
+                 state_dim: int = 0, action_dim: int = 3):
         """backbone: the BackboneConfig whose FPS plan is computed on insertion (sets fps_sizes);
-        without it, observations must bring `fps1`/`fps2` of size fps_sizes, or none (0, 0)."""
+        without it, observations must bring `fps1`/`fps2` of size fps_sizes, or none (0, 0).
+        state_dim > 0 stores each observation's "state" vector; action_dim is the stored action's
+        length (3: HACMan's motion; the baselines' continuous action: 6 regress, 3 delta)."""
         from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
 
         if flow not in ("rigid", "dense"):
@@ -126,8 +132,9 @@ class ReplayBuffer:
         self.backbone = backbone
         self.fps_sizes = tuple(plan_sizes(self.n, backbone)) if backbone is not None else tuple(fps_sizes or (0, 0))
         self.flow = flow
-        self._obs_lay = _obs_layout(self.n, self.fps_sizes, flow)
-        self._tr_lay = _transition_layout(self.n)
+        self.state_dim, self.action_dim = int(state_dim), int(action_dim)
+        self._obs_lay = _obs_layout(self.n, self.fps_sizes, flow, self.state_dim)
+        self._tr_lay = _transition_layout(self.n, self.action_dim)
         for k, (shape, dt) in self._obs_lay.items():
             setattr(self, k, _zeros((self.obs_capacity, *shape), dt))
         for k, (shape, dt) in self._tr_lay.items():
@@ -159,6 +166,8 @@ class ReplayBuffer:
         else:
             self.flow16[s] = obs["flow"]
             flow = self.flow16[s].astype(np.float32)
+        if self.state_dim:
+            self.state[s] = obs["state"]
         self.mask_bits[s] = np.packbits(obj)
         self.valid_bits[s] = np.packbits(valid)
         if self.fps_sizes[0]:
@@ -213,6 +222,8 @@ class ReplayBuffer:
         out = {"points": pts, "flow": flow, "object_mask": obj.astype(np.float32), "valid": valid.astype(np.float32)}
         if self.fps_sizes[0]:
             out["fps1"], out["fps2"] = self.fps1[slots].astype(np.int64), self.fps2[slots].astype(np.int64)
+        if self.state_dim:
+            out["state"] = self.state[slots].copy()
         return out
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict:
@@ -272,7 +283,10 @@ class ReplayBuffer:
                 raise ValueError(f"{path} is a replay buffer of format {meta[0] if len(meta) == 11 else 1}; "
                                  f"this build reads format {FORMAT}")
             _, cap, n, ocap, optr, ocount, ptr, size, f1, f2, rigid = meta
-            buf = cls(cap, n, ocap, (f1, f2), flow="rigid" if rigid else "dense")
+            # state and action sizes are the saved arrays' own (buffers saved before they existed: 0, 3)
+            state_dim = int(z["state"].shape[1]) if "state" in z.files else 0
+            buf = cls(cap, n, ocap, (f1, f2), flow="rigid" if rigid else "dense", state_dim=state_dim,
+                      action_dim=int(z["motion"].shape[1]))
             if backbone is not None:
                 from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
 

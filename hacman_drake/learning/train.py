@@ -30,11 +30,11 @@ import numpy as np
 import torch
 
 from hacman_drake.learning import checkpoint as ckpt
+from hacman_drake.learning.agents import buffer_dims, env_options, make_agent, make_policy, stored_action
 from hacman_drake.learning.collect import Collector, make_collector
 from hacman_drake.learning.configs import Config, save_config
 from hacman_drake.learning.evaluate import run_episodes, summarize
-from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3
-from hacman_drake.learning.location_policy import HybridPolicy
+from hacman_drake.learning.hybrid_td3 import Batch
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.observations import to_learner_obs
@@ -154,6 +154,10 @@ def _truncate_csv(path: Path, max_step: int) -> None:
 
 
 def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
+    if cfg.algo.contact_mode != "point":  # the baselines' global-feature learner
+        from hacman_drake.learning.continuous_td3 import to_batch
+
+        return to_batch(s, cfg, device)
     t = lambda a: torch.as_tensor(a, device=device)  # noqa: E731
     goal = cfg.obs.goal_encoding
     return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device, goal),
@@ -179,8 +183,9 @@ class Trainer:
             raise ValueError(f"need total_steps >= 1 and num_workers >= 1, got {self.total_steps} and {self.num_envs}")
         self.collector_factory = collector_factory or make_collector
         torch.manual_seed(opts.seed)
-        self.agent = HybridTD3(cfg, self.device, seed=opts.seed)
-        self.policy = HybridPolicy(self.agent, cfg.network, cfg.algo)
+        self.agent = make_agent(cfg, self.device, seed=opts.seed)
+        self.policy = make_policy(self.agent, cfg)
+        self.env_options = env_options(cfg, opts.env_overrides)  # + the baseline's action mode
         n_pts = cfg.obs.num_object_points + cfg.obs.num_background_points
         self.rng = np.random.default_rng(opts.seed)
         self.buffer = self._new_buffer(n_pts) if n_pts > 0 else None
@@ -202,7 +207,8 @@ class Trainer:
         return {} if self.opts.ray_address is None else {"ray_address": self.opts.ray_address}
 
     def _new_buffer(self, n_pts: int) -> ReplayBuffer:
-        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, backbone=self.cfg.network.backbone)
+        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, backbone=self.cfg.network.backbone,
+                            **buffer_dims(self.cfg))
 
     def _learner_obs(self, env_obs: list[dict]) -> list[dict]:
         """Learner observations; each goes through buffer.add_obs before the policy sees it, which
@@ -279,7 +285,7 @@ class Trainer:
         self.timers = {"t_env": 0.0, "t_act": 0.0, "t_update": 0.0, "t_eval": 0.0, "env_busy": 0.0}
         self.last_log_t, self.last_log_step, self.updates_since_log = time.time(), self.env_steps, 0
         collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
-                                           self.opts.env_overrides, processes=self.opts.processes,
+                                           self.env_options, processes=self.opts.processes,
                                            **self._ray_kwargs())
         bar = None
         if self.opts.progress:
@@ -358,7 +364,7 @@ class Trainer:
                 continue
             nxt = self._learner_obs([res.obs])[0]
             nh = self.buffer.add_obs(nxt)
-            self.buffer.add(ro.handles[i], int(extra["learner_point"][i]), actions[i]["motion"],
+            self.buffer.add(ro.handles[i], int(extra["learner_point"][i]), stored_action(actions, extra, i),
                             scale * res.reward, res.terminated, nh)
             self.env_steps += 1
             stored += 1
@@ -455,7 +461,7 @@ class Trainer:
         """Greedy evaluation on separate envs; keeps the best weights as checkpoints/best-<step>."""
         if getattr(self, "_eval_collector", None) is None:
             self._eval_collector = self.collector_factory(
-                self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.opts.env_overrides,
+                self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.env_options,
                 processes=self.opts.processes, **self._ray_kwargs())
         eval_rng = np.random.default_rng(self.opts.seed + self.env_steps)
         try:

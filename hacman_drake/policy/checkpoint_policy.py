@@ -28,9 +28,9 @@ def load_greedy_policy(path: str | Path, device: str = "auto", seed: int = 0):
     import torch
 
     from hacman_drake.learning.checkpoint import load_policy
-    from hacman_drake.learning.location_policy import HybridPolicy
+    from hacman_drake.learning.agents import make_policy
 
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
     agent, cfg, meta = load_policy(Path(path), device=device)
-    return HybridPolicy.from_config(agent, cfg, seed=seed, meta=meta)
+    return make_policy(agent, cfg, seed=seed, meta=meta)  # HybridPolicy, or a baseline's ContinuousPolicy

@@ -46,7 +46,14 @@ def _policy(args):
         raise SystemExit("hacman-drake run: no --checkpoint given and no shipped checkpoint under models/checkpoints/")
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
-    return f"checkpoint {path}", load_greedy_policy(path, device=args.device)
+    policy = load_greedy_policy(path, device=args.device)
+    if policy.cfg is not None and policy.cfg.algo.contact_mode != "point":
+        from hacman_drake.learning.checkpoint import CheckpointError
+
+        raise CheckpointError(f"{path} is a baseline (algo.contact_mode={policy.cfg.algo.contact_mode!r}); `run` closes "
+                              "the loop for contact-point policies only. Evaluate it with `hacman-drake eval "
+                              f"--checkpoint {path}`")
+    return f"checkpoint {path}", policy
 
 
 def run_command(args: argparse.Namespace) -> int:

@@ -71,6 +71,10 @@ class DrakeTaskWorld:
         self._plant.SetPositions(self._plant_ctx, gripper, pose6)
         self._plant.SetVelocities(self._plant_ctx, gripper, np.zeros(6))
 
+    def gripper_pose(self) -> np.ndarray:
+        """The gripper's floating-joint positions (x y z roll pitch yaw)."""
+        return self._plant.GetPositions(self._plant_ctx, self.task.station.gripper).copy()
+
     def gripper_collides(self, margin: float = 0.0) -> bool:
         """Any gripper collision geometry within `margin` of (or penetrating) another geometry."""
         qo = self.task.query_object_output.Eval(self.root)

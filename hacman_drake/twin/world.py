@@ -119,6 +119,10 @@ class TwinWorld:
     def gripper_q(self) -> np.ndarray:
         return self.data.qpos[self._gq].copy()
 
+    def gripper_pose(self) -> np.ndarray:
+        """The gripper's joint positions (x y z roll pitch yaw), as the Drake world's."""
+        return self.gripper_q()
+
     def object_pose(self) -> np.ndarray:
         q = self.data.qpos[self._oq : self._oq + 7]
         X = np.eye(4)
