@@ -57,12 +57,17 @@ class World(Protocol):
     def object_is_still(self) -> bool:
         """True if the object moves slower than the executor's settle thresholds."""
 
+    def gripper_pose(self) -> np.ndarray:
+        """The gripper's pose now (x y z roll pitch yaw)."""
+
 
 def run_primitive(world: World, command: PrimitiveCommand, max_iterations: int = 1000) -> PrimitiveOutcome:
     """Feed `command`, let the executor latch it at its next tick, then drive it until idle."""
     ex = world.executor
     period = ex.config.update_period
     t_start = world.time
+    if command.delta:  # from where the gripper is, not where it was told to be: no wind-up against contacts
+        ex.hold(world.executor_context(), world.gripper_pose())
     world.command(command)
     world.advance_to(t_start + period * 1.0001)  # the executor latches the command
     phase = ex.phase(world.executor_context())

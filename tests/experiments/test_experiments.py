@@ -50,10 +50,12 @@ def test_tables_have_the_papers_layout(tmp_path):
     assert lines[0] == "method,variant,split,seeds,mean,std,values" and len(lines) == 1 + 6
 
 
-def test_unbuilt_method_fails_before_any_trial():
-    grid = Grid(**{**TINY, "methods": ["hacman", "regress-location"]})
+def test_unbuildable_method_fails_before_any_trial():
+    grid = Grid(**{**TINY, "methods": ["hacman", "regress-location"], "set": TINY["set"] + ["algo.location_policy=random"]})
     with pytest.raises(ValueError, match="regress-location"):
         grid.check_methods_build()
+    Grid(**{**TINY, "methods": ["hacman", "regress-location", "regress-location-state", "no-location",
+                                "no-location-state"]}).check_methods_build()
 
 
 @pytest.mark.slow

@@ -1,4 +1,4 @@
-"""Ablations run through the same update; unbuilt ones are rejected with a clear message."""
+"""Ablations run through the same update; impossible combinations are rejected with a clear message."""
 
 import numpy as np
 import pytest
@@ -52,9 +52,11 @@ def test_greedy_target_ignores_next_state(tiny_cfg):
 
 
 @pytest.mark.parametrize("name", ["regress-location", "no-location"])
-def test_unbuilt_ablations_are_rejected(tiny_cfg, name):
-    with pytest.raises(ValueError, match="not built yet"):
-        apply_overrides(tiny_cfg, ABLATIONS[name])
+def test_baselines_do_not_combine_with_point_ablations(tiny_cfg, name):
+    with pytest.raises(ValueError, match="baseline of its own"):
+        apply_overrides(tiny_cfg, ABLATIONS[name] + ["obs.goal_encoding=goal_pc"])
+    with pytest.raises(ValueError, match="contact_mode regress or none"):
+        apply_overrides(tiny_cfg, ["obs.input=state"])
 
 
 def test_config_yaml_round_trip(tiny_cfg):
