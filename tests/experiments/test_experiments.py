@@ -99,3 +99,22 @@ def test_shipped_grid_files_load():
     for path in grids:
         grid = load_grid(path)
         assert grid.trials()
+
+
+@pytest.mark.slow
+def test_tiny_grid_with_baselines_runs_through_ray(tmp_path):
+    """The baselines run through the same trial (train --ablation, then eval of its checkpoint) and
+    land in Table 5 beside HACMan."""
+    from hacman_drake.experiments.runner import run_grid
+
+    grid = Grid(**{**TINY, "name": "tiny-baselines", "methods": ["hacman", "regress-location-state",
+                                                                  "no-location-state"], "seeds": [0]})
+    run_grid(grid, tmp_path, num_cpus=2)
+    md = write_tables(grid, tmp_path)["md"].read_text()
+    assert "3/3 trials finished" in md
+    header = next(line for line in md.split("## Table 5")[1].splitlines() if line.startswith("| Variant"))
+    assert sorted(header.strip("| ").split(" | ")) == sorted(
+        ["Variant", "Ours", "No Contact Location (State)", "Regress Contact Location (State)"])
+    for spec in grid.trials():
+        result = json.loads((trial_dir(tmp_path, spec) / "result.json").read_text())
+        assert 0.0 <= result["success"]["train"] <= 1.0
