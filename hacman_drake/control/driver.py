@@ -79,11 +79,14 @@ def run_primitive(world: World, command: PrimitiveCommand, max_iterations: int =
 
 
 def drive_until_idle(world: World, max_iterations: int = 1000, t_start: float | None = None) -> PrimitiveOutcome:
-    """The executor holds a command in PRECONTACT_REQUEST: teleport, run it, answer HOME_REQUEST."""
+    """The executor holds a command in PRECONTACT_REQUEST: teleport, run it, answer HOME_REQUEST.
+    (A delta command, which has no pre-contact, is driven to idle as it is.)"""
     ex = world.executor
     period = ex.config.update_period
     t_start = world.time if t_start is None else t_start
     ctx = world.executor_context()
+    if ex.running_delta(ctx):  # a delta motion (closed loop): nothing to teleport
+        return _drive(world, max_iterations, t_start)
     world.set_gripper(ex.precontact_pose(ctx))
     if world.gripper_collides():
         world.set_gripper(ex.home)

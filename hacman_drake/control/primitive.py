@@ -203,6 +203,11 @@ class PrimitiveExecutor(LeafSystem):
     def phase(self, context: Context) -> Phase:
         return self._plan_view(context).phase
 
+    def running_delta(self, context: Context) -> bool:
+        """A delta command (no pre-contact hand-shake) is being executed."""
+        plan = self._plan_view(context)
+        return plan.phase != Phase.IDLE and plan.delta > 0.5
+
     def _calc_status(self, context: Context, output: BasicVector) -> None:
         plan = self._plan_view(context)
         status = ExecutorStatus(plan.phase, plan.phase == Phase.IDLE, bool(plan.executed > 0.5),

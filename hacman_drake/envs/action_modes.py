@@ -17,7 +17,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from hacman_drake.envs.spaces import InvalidActionError
+from hacman_drake.envs.spaces import InvalidActionError, validate_action
 
 ACTION_MODES = ("point", "regress", "delta")
 EE_DISTANCE_FREE = 0.05  # the paper's 5 cm within which the distance term is zero
@@ -91,6 +91,22 @@ def ee_distance_term(p_WE: np.ndarray, points_n3: np.ndarray, object_mask_n: np.
         return 0.0
     d_min = float(np.linalg.norm(np.asarray(points_n3, float)[sel] - np.asarray(p_WE, float)[:3], axis=1).min())
     return -weight * max(d_min - EE_DISTANCE_FREE, 0.0)
+
+
+def command_for(mode: str, action: dict, obs: dict, command_id: int):
+    """The executor's PrimitiveCommand of an action in `mode` on observation `obs` (InvalidActionError
+    if bad): what the env's step and the closed-loop policy system both send."""
+    from hacman_drake.control.primitive import PrimitiveCommand  # Drake: only where commands are made
+
+    if mode == "regress":
+        location, motion = validate_regress(action)
+        centre, half = object_bbox(obs["points"], obs["object_mask"], obs["valid"])
+        contact, normal, offset = regress_contact(location, centre, half)
+        return PrimitiveCommand(command_id, contact, normal, motion, precontact_offset=offset)
+    if mode == "delta":
+        return PrimitiveCommand(command_id, np.zeros(3), np.array([0.0, 0.0, 1.0]), validate_delta(action), delta=True)
+    idx, motion = validate_action(action, obs)
+    return PrimitiveCommand(command_id, obs["points"][idx].astype(float), obs["normals"][idx].astype(float), motion)
 
 
 def pose7(X: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.backend import WorldBackend
-from hacman_drake.envs.spaces import OBS_KEYS, action_space, check_can_step, observation_space, validate_action
+from hacman_drake.envs.spaces import OBS_KEYS, action_space, check_can_step, observation_space
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
 from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig
@@ -192,18 +192,7 @@ class PoseAlignmentEnv(gym.Env):
 
     def _command(self, action: dict) -> PrimitiveCommand:
         """The executor command of an action in this env's action mode (InvalidActionError if bad)."""
-        mode, obs = self.config.action_mode, self._obs
-        if mode == "regress":
-            location, motion = modes.validate_regress(action)
-            centre, half = modes.object_bbox(obs["points"], obs["object_mask"], obs["valid"])
-            contact, normal, offset = modes.regress_contact(location, centre, half)
-            return PrimitiveCommand(self._command_id, contact, normal, motion, precontact_offset=offset)
-        if mode == "delta":
-            motion = modes.validate_delta(action)
-            return PrimitiveCommand(self._command_id, np.zeros(3), np.array([0.0, 0.0, 1.0]), motion, delta=True)
-        idx, motion = validate_action(action, obs)
-        return PrimitiveCommand(self._command_id, obs["points"][idx].astype(float),
-                                obs["normals"][idx].astype(float), motion)
+        return modes.command_for(self.config.action_mode, action, self._obs, self._command_id)
 
     def _public(self, obs: dict) -> dict[str, np.ndarray]:
         """What the env hands out: the contract's arrays (+ "state" with state_obs)."""

@@ -47,12 +47,11 @@ def _policy(args):
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
     policy = load_greedy_policy(path, device=args.device)
-    if policy.cfg is not None and policy.cfg.algo.contact_mode != "point":
+    if policy.cfg is not None and policy.cfg.obs.input == "state":
         from hacman_drake.learning.checkpoint import CheckpointError
 
-        raise CheckpointError(f"{path} is a baseline (algo.contact_mode={policy.cfg.algo.contact_mode!r}); `run` closes "
-                              "the loop for contact-point policies only. Evaluate it with `hacman-drake eval "
-                              f"--checkpoint {path}`")
+        raise CheckpointError(f"{path} is a state-input baseline; the closed-loop diagram observes point clouds, "
+                              f"not poses. Evaluate it with `hacman-drake eval --checkpoint {path}`")
     return f"checkpoint {path}", policy
 
 
@@ -102,7 +101,8 @@ def _run_episodes(args: argparse.Namespace) -> int:
     name, policy = _policy(args)
     variant = dict(VARIANT_CONFIGS[args.variant])
     variant["object_set"] = args.object
-    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps, goal_source=args.goal_source)
+    mode = getattr(policy, "mode", "point")  # a baseline's action mode (envs/action_modes.py)
+    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps, goal_source=args.goal_source, action_mode=mode)
     scenario = load_scenario(config.scenario_file)
     objects = load_object_set(args.object)
     meshcat = None

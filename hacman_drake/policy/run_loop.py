@@ -18,6 +18,7 @@ from pydrake.math import RigidTransform
 
 from hacman_drake.control.driver import SimulationError, drive_until_idle
 from hacman_drake.control.primitive import Phase
+from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.pose_alignment import PoseAlignmentConfig
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of
 from hacman_drake.scenario import Scenario
@@ -86,6 +87,15 @@ class PolicyRunner:
     def _reset(self, world: DrakeTaskWorld, episode: Episode, X_WO: np.ndarray) -> None:
         reset_episode(world, X_WO, episode.sampling_seed, self.scenario.gripper_home, self.config.reset_settle)
 
+    def _start_above_object(self, world: DrakeTaskWorld) -> None:
+        """Delta mode's start, as the env's reset: the gripper above the observed object's box."""
+        seen = world.observe()
+        centre, half = modes.object_bbox(seen.points_n3, seen.object_points_mask, seen.valid_n)
+        start = modes.delta_start(centre, half)
+        world.set_gripper(start)
+        world.executor.hold(world.executor_context(), start)
+        world.initialize()
+
     def run_episode(self, episode: Episode, keep_frames: bool = False) -> EpisodeResult:
         world = self.world_for(episode.spec)
         task, cfg, root = world.task, self.config, world.root
@@ -95,6 +105,9 @@ class PolicyRunner:
         else:
             self._set_goal(world, episode.X_WG)
         self._reset(world, episode, episode.X_WO0)
+        delta = self.config.action_mode == "delta"
+        if delta:
+            self._start_above_object(world)
         task.policy.set_budget(task.policy.GetMyMutableContextFromRoot(root), cfg.max_steps)
         ex, ex_ctx = task.executor, world.executor_context()
         period = ex.config.update_period
@@ -105,6 +118,8 @@ class PolicyRunner:
         distance = float(distance_port.Eval(root)[0])
         while steps < cfg.max_steps:
             try:
+                if delta:  # the next motion starts where the gripper is (as run_primitive in the env)
+                    ex.hold(ex_ctx, world.gripper_pose())
                 for _ in range(20):  # the policy decides at its next tick, the executor latches the next
                     world.advance_to(world.time + period * 1.0001)
                     if ex.phase(ex_ctx) != Phase.IDLE:

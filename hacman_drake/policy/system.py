@@ -11,8 +11,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem, State
 
-from hacman_drake.control.primitive import ExecutorStatus, PrimitiveCommand
-from hacman_drake.envs.spaces import InvalidActionError, validate_action
+from hacman_drake.control.primitive import ExecutorStatus
+from hacman_drake.envs.action_modes import command_for
+from hacman_drake.envs.spaces import InvalidActionError
 from hacman_drake.perception.observation import Observation
 
 
@@ -61,11 +62,10 @@ class HACManPolicy(LeafSystem):
             return  # nothing to touch: hold (the episode runner reports the failure)
         obs_dict = obs.as_dict()
         decision = self._policy.decide(obs_dict)
-        try:
-            idx, motion = validate_action(decision.action, obs_dict)
+        try:  # the policy's action mode: a contact point (HACMan), or a baseline's (envs/action_modes.py)
+            cmd = command_for(getattr(self._policy, "mode", "point"), decision.action, obs_dict, count + 1)
         except InvalidActionError as err:  # a policy bug must never become a gripper motion
             raise RuntimeError(f"policy produced an invalid action: {err}") from err
-        cmd = PrimitiveCommand(count + 1, obs.points_n3[idx].astype(float), obs.normals_n3[idx].astype(float), motion)
         state.get_mutable_abstract_state(self._command).set_value(cmd)
         state.get_mutable_abstract_state(self._critic).set_value(decision.critic_map)
         state.get_mutable_discrete_state(self._count).SetFromVector([count + 1.0, float(budget)])

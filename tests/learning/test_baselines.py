@@ -217,6 +217,11 @@ def test_baselines_train_on_the_toy_and_their_checkpoints_evaluate_and_resume(tm
     assert main(["train", "--resume", "--out", str(out), "--steps", "200", "--in-process", "--no-progress",
                  "--device", "cpu"]) == 0  # resume restores the learner, its buffer layout and env options
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["step"] == 200
+    if not name.endswith("-state"):  # point-cloud baselines also close the loop in one Drake Simulator
+        assert main(["run", "--checkpoint", str(out), "--episodes", "1", "--max-steps", "2", "--device", "cpu",
+                     "--out", str(tmp_path / "run")]) == 0
+        run = json.loads((tmp_path / "run" / "run_results.json").read_text())
+        assert run["episodes"] == 1 and run["episodes_detail"][0]["failure"] in ("", "object_left_bin")
 
 
 def test_make_policy_picks_the_learner(tiny_cfg):
