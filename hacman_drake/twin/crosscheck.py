@@ -126,7 +126,11 @@ def make_policy(config: CrosscheckConfig) -> Policy:
             from hacman_drake.policy.checkpoint_policy import load_greedy_policy
         except ImportError as err:
             raise RuntimeError(f"checkpoint policies are not available in this build: {err}") from err
-        return load_greedy_policy(config.checkpoint)
+        policy = load_greedy_policy(config.checkpoint)
+        if getattr(policy, "mode", "point") != "point":  # a baseline's action mode: the envs here take points
+            raise ValueError(f"{config.checkpoint} is a baseline (action mode {policy.mode!r}); the cross-check "
+                             "compares contact-point policies")
+        return policy
     raise ValueError(f"unknown policy {config.policy!r}; choose scripted, random or checkpoint")
 
 

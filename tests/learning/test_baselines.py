@@ -234,3 +234,14 @@ def test_make_policy_picks_the_learner(tiny_cfg):
     assert isinstance(policy, ContinuousPolicy)
     acts, extra = policy.act(_toy_obs(cfg, b=2), "random", np.random.default_rng(0))
     assert set(acts[0]) == {"location", "motion"} and extra["action"].shape == (2, 6)
+
+
+def test_train_help_lists_every_baseline(capsys, monkeypatch):
+    from hacman_drake.cli import main
+
+    monkeypatch.setenv("COLUMNS", "1000")  # one line per option: no hyphenated wraps
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = capsys.readouterr().out
+    for name in BASELINES:
+        assert f"| {name} " in text or f"| {name} (" in text
