@@ -48,3 +48,16 @@ def check_out_dir(path: str | Path) -> str | None:
     except argparse.ArgumentTypeError as err:
         return str(err)
     return None
+
+
+def env_opts(items: list[str]) -> dict:
+    """`--env-opt KEY=VALUE` items as make_env overrides (values read as YAML: 5, true, [0.8, 1.2])."""
+    import yaml
+
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise SystemExit(f"--env-opt {item!r} must look like key=value")
+        k, v = item.split("=", 1)
+        out[k] = yaml.safe_load(v)
+    return out

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hacman_drake.cli_args import out_dir, positive_int
+from hacman_drake.cli_args import env_opts, out_dir, positive_int
 
 
 def add_parser(subparsers) -> None:
@@ -23,6 +23,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--out", type=out_dir, default="demo_out", help="output folder (HTML recording, PNGs)")
     p.add_argument("--policy", default="auto", help="auto | scripted | PATH to a checkpoint")
     p.add_argument("--meshcat", action="store_true", help="serve the live Meshcat view instead of only recording")
+    p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="make_env override, e.g. scene_objects=5 for a cluttered bin (repeatable)")
     p.set_defaults(func=run_demo)
 
 
@@ -52,13 +54,24 @@ def run_demo(args: argparse.Namespace) -> int:
         print(f"hacman-drake demo: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}",
               file=sys.stderr)
         return 2
+    import dataclasses as dc
+
+    from hacman_drake.envs.pose_alignment import PoseAlignmentConfig
+    from hacman_drake.task.clutter import ClutterError
+
+    known = {f.name for f in dc.fields(PoseAlignmentConfig)}
+    unknown = sorted(set(env_opts(args.env_opt)) - known - {"engine"})
+    if unknown or "engine" in env_opts(args.env_opt):
+        print(f"hacman-drake demo: --env-opt {', '.join(unknown) or 'engine'} is not an option of the Drake env; "
+              f"known: {sorted(known - {'engine'})}", file=sys.stderr)
+        return 2
     try:
         from hacman_drake.learning.checkpoint import CheckpointError
     except ImportError:  # a build without the learner: only the scripted policy
         CheckpointError = ConfigError  # noqa: N806
     try:
         return _demo(args)
-    except (CheckpointError, ConfigError) as err:
+    except (CheckpointError, ConfigError, ClutterError) as err:
         print(f"hacman-drake demo: {err}", file=sys.stderr)
         return 2
 
@@ -76,8 +89,10 @@ def _demo(args: argparse.Namespace) -> int:
     if args.meshcat:
         print(f"Meshcat live view: {meshcat.web_url()}")
     name, policy = _load_policy(args.policy)  # first: a bad checkpoint fails before the scene is built
-    env = make_env(args.variant, seed=args.seed, meshcat=meshcat)
-    print(f"demo: variant {args.variant}, policy {name}, {args.episodes} episodes, output in {out.resolve()}")
+    overrides = env_opts(args.env_opt)
+    env = make_env(args.variant, seed=args.seed, meshcat=meshcat, **overrides)
+    opts = "".join(f", {k}={v}" for k, v in overrides.items())
+    print(f"demo: variant {args.variant}{opts}, policy {name}, {args.episodes} episodes, output in {out.resolve()}")
     successes = 0
     written = []
     for ep in range(args.episodes):
@@ -97,7 +112,8 @@ def _demo(args: argparse.Namespace) -> int:
             obs, reward, terminated, truncated, info = env.step(policy.decide(obs).action)
             steps += 1
             done = terminated or truncated
-            print(f"  ep {ep} step {steps}: goal distance {info['goal_distance'] * 100:.1f} cm, executed {info['action_executed']}")
+            clutter = f", scene objects in bin {info['scene_objects_in_bin']}/{info['scene_objects']}" if "scene_objects" in info else ""
+            print(f"  ep {ep} step {steps}: goal distance {info['goal_distance'] * 100:.1f} cm, executed {info['action_executed']}{clutter}")
         successes += int(info["success"])
         print(
             f"episode {ep}: steps {steps}, final goal distance {info['goal_distance'] * 100:.1f} cm, "

@@ -115,6 +115,9 @@ class Scenario:
     bin_sdf: str = str(SDF_DIR / "bin.sdf")
     gripper_sdf: str = str(SDF_DIR / "gripper.sdf")
     object_sdf: str = str(SDF_DIR / "objects" / "cube.sdf")
+    # Cluttered bins (paper, Appendix C): other objects in the bin, obstacles without a goal. Each
+    # is a free body named `scene{i}::<model>`; their poses are set per episode (task/clutter.py).
+    scene_object_sdfs: list[str] = dc.field(default_factory=list)
     gripper_gains: GripperGains = dc.field(default_factory=GripperGains)
     # Hunt-Crossley dissipation (s/m) of the object's collision geometry, replacing its SDF's value
     # (None keeps the SDF's 3 s/m). At the 10 ms lagged step an object landing on an edge is

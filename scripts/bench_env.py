@@ -1,7 +1,7 @@
 """Env steps per second on one core with random valid actions, and where the time goes.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/bench_env.py [--variant single-planar] [--steps 100]
-        [--time-step 0.01] [--dissipation D|sdf]
+        [--time-step 0.01] [--dissipation D|sdf] [--env-opt scene_objects=5 ...]
 
 Prints steps/s, the wall-time split between physics (primitive execution), rendering
 (3 depth+label cameras) and perception (cloud, voxels, normals, sampling, goal flow), resets,
@@ -28,6 +28,8 @@ def main() -> None:
     ap.add_argument("--dissipation", default=None,
                     help="object Hunt-Crossley dissipation (s/m), or 'sdf' for the SDF's; default: the scenario's")
     ap.add_argument("--with-torch", action="store_true", help="import torch first, as a training worker does")
+    ap.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
+                    help="make_env override, e.g. scene_objects=5 (repeatable)")
     args = ap.parse_args()
 
     try:
@@ -37,9 +39,11 @@ def main() -> None:
     if args.with_torch:  # as inside a training worker, where torch shares the process
         import torch  # noqa: F401
 
+    from hacman_drake.cli_args import env_opts
     from hacman_drake.envs import make_env
 
-    env = make_env(args.variant, seed=args.seed)
+    overrides = env_opts(args.env_opt)
+    env = make_env(args.variant, seed=args.seed, **overrides)
     scenario = env.unwrapped.scenario  # read when the first reset builds the world
     if args.time_step is not None:
         scenario.plant_config.time_step = args.time_step
@@ -72,7 +76,8 @@ def main() -> None:
     cpu = time.process_time() - cpu0 - first_cpu
     tm = e.timing
     n = args.steps
-    print(f"variant {args.variant}: {n} steps in {wall:.2f} s -> {n / wall:.2f} env steps/s (one core, resets included)")
+    opts = "".join(f", {k}={v}" for k, v in overrides.items())
+    print(f"variant {args.variant}{opts}: {n} steps in {wall:.2f} s -> {n / wall:.2f} env steps/s (one core, resets included)")
     print(f"  process CPU time {cpu:.2f} s -> {n / cpu:.2f} steps per CPU second (wall/CPU {wall / cpu:.2f}: "
           f"above 1 when other processes share the core); load average {os.getloadavg()[0]:.2f}")
     print(f"  first reset (builds the diagram): {first_reset:.2f} s")

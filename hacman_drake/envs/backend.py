@@ -24,25 +24,29 @@ def zero_timing() -> dict:
 
 
 class WorldBackend:
-    """Worlds cached by object name; `make_world(spec)` builds one (an objects.dataset.ObjectSpec)."""
+    """Worlds cached by object name (and scene-object names, with clutter); `make_world(spec, scene)`
+    builds one for a target spec (an objects.dataset.ObjectSpec) and a tuple of scene-object specs."""
 
-    def __init__(self, make_world: Callable[[object], TaskWorld], home: np.ndarray, reset_settle: float):
+    def __init__(self, make_world: Callable[[object, tuple], TaskWorld], home: np.ndarray, reset_settle: float):
         self._make_world = make_world
         self._home = np.asarray(home, float)
         self._reset_settle = reset_settle
-        self._worlds: dict[str, TaskWorld] = {}
+        self._worlds: dict[str | tuple, TaskWorld] = {}
         self.world: TaskWorld | None = None
         self.timing = zero_timing()
 
-    def load_object(self, spec) -> None:
-        """Make `spec` the object in the world; built once per object per process."""
-        if spec.name not in self._worlds:
-            self._worlds[spec.name] = self._make_world(spec)
-        self.world = self._worlds[spec.name]
+    def load_object(self, spec, scene: tuple = ()) -> None:
+        """Make `spec` the object in the world, with the scene objects `scene` beside it (clutter);
+        built once per combination per process."""
+        key = spec.name if not scene else (spec.name, *(s.name for s in scene))
+        if key not in self._worlds:
+            self._worlds[key] = self._make_world(spec, tuple(scene))
+        self.world = self._worlds[key]
 
-    def reset(self, X_WO: np.ndarray, sampling_seed: int) -> None:
-        """Object at X_WO at rest, gripper home, let it settle; seed the point sampling."""
-        reset_episode(self.world, X_WO, sampling_seed, self._home, self._reset_settle)
+    def reset(self, X_WO: np.ndarray, sampling_seed: int, scene_poses: list | tuple = (), settle_max: float = 0.0) -> None:
+        """Object at X_WO (scene objects at `scene_poses`) at rest, gripper home, let it settle
+        (with clutter: until still, up to `settle_max`); seed the point sampling."""
+        reset_episode(self.world, X_WO, sampling_seed, self._home, self._reset_settle, scene_poses, settle_max)
 
     def execute(self, command: PrimitiveCommand) -> PrimitiveOutcome:
         """Run one contact-then-push primitive to completion. Raises SimulationError on bad physics."""
@@ -74,6 +78,9 @@ class WorldBackend:
 
     def set_object_pose(self, X_WO: np.ndarray) -> None:
         self.world.set_object_pose(X_WO)
+
+    def scene_object_poses(self) -> list[np.ndarray]:
+        return self.world.scene_object_poses()
 
     def render_rgb(self) -> np.ndarray | None:
         """An RGB picture of the scene, or None."""

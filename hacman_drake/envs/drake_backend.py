@@ -18,9 +18,11 @@ class DrakeBackend(WorldBackend):
                  reset_settle: float, meshcat: Any = None):
         self.scenario = scenario
 
-        def make_world(spec) -> DrakeTaskWorld:
-            task = MakeTaskDiagram(dc.replace(scenario, object_sdf=str(spec.sdf_path)), perception, primitive,
-                                   meshcat=meshcat)
+        def make_world(spec, scene: tuple = ()) -> DrakeTaskWorld:
+            world_scenario = dc.replace(scenario, object_sdf=str(spec.sdf_path))
+            if scene:
+                world_scenario = dc.replace(world_scenario, scene_object_sdfs=[str(s.sdf_path) for s in scene])
+            task = MakeTaskDiagram(world_scenario, perception, primitive, meshcat=meshcat)
             return DrakeTaskWorld(task)
 
         super().__init__(make_world, scenario.gripper_home, reset_settle)

@@ -28,6 +28,7 @@ from hacman_drake.perception.point_cloud import PerceptionConfig
 from hacman_drake.perception.registration import RegistrationConfig
 from hacman_drake.scenario import Scenario, load_scenario
 from hacman_drake.task import rules
+from hacman_drake.task.clutter import parking_pose, with_clutter
 from hacman_drake.task.episodes import sample_episode, scale_levels
 
 TASKS = ("planar", "6d-fixed-init", "6d")
@@ -54,6 +55,17 @@ class PoseAlignmentConfig:
     reset_settle: float = 0.25
     # The object counts as out of the bin when its origin leaves the bin interior by this much.
     out_of_bin_margin: float = 0.02
+    # Cluttered bins (Appendix C): this many other objects, obstacles without a goal, at random
+    # stable poses in the bin, clear of the target's start and of each other by `scene_clearance`.
+    # They come from `scene_object_set` (None: the variant's object set), chosen once per target
+    # object (one world each) with `scene_seed`; their poses are drawn every episode.
+    scene_objects: int = 0
+    scene_object_set: str | None = None
+    scene_clearance: float = 0.01
+    scene_seed: int = 0
+    # With clutter, the reset settles past `reset_settle` until everything on the table is still,
+    # up to this many simulated seconds in all.
+    scene_settle_max: float = 1.0
     scenario_file: str | None = None
     engine: str = "drake"  # drake | mujoco (the cross-check twin)
     # Where goal flow comes from: ground-truth correspondences, or registration of the observed
@@ -102,6 +114,9 @@ class PoseAlignmentEnv(gym.Env):
         self.render_mode = render_mode
         self.scenario: Scenario = load_scenario(self.config.scenario_file)
         self._objects = _load_objects(self.config.object_set)
+        self._scene_pool = (self._objects if self.config.scene_object_set in (None, self.config.object_set)
+                            else _load_objects(self.config.scene_object_set))
+        self._scene_specs: tuple = ()
         n = self.config.perception.num_object_points + self.config.perception.num_background_points
         self.observation_space = observation_space(n)
         if self.config.state_obs:
@@ -146,13 +161,17 @@ class PoseAlignmentEnv(gym.Env):
             self._objects, cfg.task, self.scenario.bin_bounds, cfg.placement_margin, cfg.planar_goal_range, self.np_random,
             scales=self._scales, scale_cache_dir=self._scale_dir,
         )
+        # Clutter draws from a stream of its own: the episodes are those without it, draw for draw.
+        episode = with_clutter(episode, self._scene_pool, cfg.scene_objects, self.scenario.bin_bounds,
+                               cfg.scene_seed, cfg.scene_clearance)
         self._spec, sampling_seed, X_WO0, self._X_WG = episode.spec, episode.sampling_seed, episode.X_WO0, episode.X_WG
         self._scale = episode.scale
-        self.backend.load_object(self._spec)
+        self._scene_specs = episode.scene_specs
+        self.backend.load_object(self._spec, self._scene_specs)
         self._goal_cloud = None
         if self.config.goal_source == "registration":
             self._goal_cloud = self._record_goal_cloud(sampling_seed)
-        self.backend.reset(X_WO0, sampling_seed)
+        self.backend.reset(X_WO0, sampling_seed, episode.X_WS, cfg.scene_settle_max)
         if cfg.action_mode == "delta":  # the gripper starts above the object (App. B)
             seen = self.backend.observe()
             centre, half = modes.object_bbox(seen.points_n3, seen.object_points_mask, seen.valid_n)
@@ -178,7 +197,7 @@ class PoseAlignmentEnv(gym.Env):
             failure = rules.step_failure(self.object_pose()[:3, 3], self.scenario.bin_bounds,
                                          self.config.out_of_bin_margin, info["object_points"],
                                          registration_failed=self._flow.failed)
-        info["failure"] = failure
+        info["failure"] = failure  # the target only: a scene object leaving the bin ends nothing
         terminated = bool(info["success"] or failure)
         truncated = bool(not terminated and self._steps >= self.config.max_steps)
         self._episode_over = terminated or truncated
@@ -231,9 +250,14 @@ class PoseAlignmentEnv(gym.Env):
         return getattr(self.backend, "simulator", None)
 
     def _record_goal_cloud(self, sampling_seed: int) -> np.ndarray:
-        """The goal cloud a real setup would record: the object observed at rest in its goal pose."""
-        self.backend.reset(self._X_WG, sampling_seed)
+        """The goal cloud a real setup would record: the object observed at rest in its goal pose
+        (alone: scene objects stay parked, as clutter would be added after the goal is recorded)."""
+        self.backend.reset(self._X_WG, sampling_seed, [parking_pose(i) for i in range(len(self._scene_specs))])
         return goal_cloud_of(self.backend.observe())
+
+    def scene_object_poses(self) -> list[np.ndarray]:
+        """Ground-truth poses of the scene objects (clutter); empty without."""
+        return self.backend.scene_object_poses()
 
     def _observe(self) -> dict[str, np.ndarray]:
         observation: Observation = self.backend.observe()
@@ -277,7 +301,16 @@ class PoseAlignmentEnv(gym.Env):
             "object_points": int((obs["object_mask"] > 0.5).sum()),
             "steps": self._steps,
             "failure": "",
+            **self._clutter_info(),
         }
+
+    def _clutter_info(self) -> dict[str, Any]:
+        """With clutter: how many scene objects are still in the bin (none of it judges the episode)."""
+        if not self._scene_specs:
+            return {}
+        margin, bounds = self.config.out_of_bin_margin, self.scenario.bin_bounds
+        inside = sum(rules.object_in_bin(X[:3, 3], bounds, margin) for X in self.scene_object_poses())
+        return {"scene_objects": len(self._scene_specs), "scene_objects_in_bin": int(inside)}
 
 
 def _make_backend(config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any) -> WorldBackend:

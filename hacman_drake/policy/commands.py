@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hacman_drake.cli_args import out_dir, positive_int
+from hacman_drake.cli_args import env_opts, out_dir, positive_int
 
 
 def add_parser(subparsers) -> None:
@@ -29,6 +29,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--pictures", choices=["first", "tilt"], default="first",
                    help="critic-map PNGs of episode 0, or of the first episode in which one push tilted "
                         f"the object by >= {TILT_PICTURE_DEG:.0f} degrees (a tip over or a flip; 6D goals)")
+    p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="env config override, e.g. scene_objects=5 for a cluttered bin (repeatable)")
     p.set_defaults(func=run_command)
 
 
@@ -62,13 +64,14 @@ def run_command(args: argparse.Namespace) -> int:
     from hacman_drake.config_checks import ConfigError
     from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS
     from hacman_drake.learning.checkpoint import CheckpointError
+    from hacman_drake.task.clutter import ClutterError
 
     if args.variant not in VARIANT_CONFIGS:
         print(f"hacman-drake run: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}", file=sys.stderr)
         return 2
     try:
         return _run_episodes(args)
-    except (CheckpointError, ConfigError) as err:
+    except (CheckpointError, ConfigError, ClutterError) as err:
         print(f"hacman-drake run: {err}", file=sys.stderr)
         return 2
     except KeyError as err:  # unknown object or object set
@@ -90,6 +93,8 @@ def _picture_episode(res, i: int, out: Path) -> bool:
 def _run_episodes(args: argparse.Namespace) -> int:
     import json
 
+    from hacman_drake.config_checks import ConfigError
+    from hacman_drake.task.clutter import with_clutter
     from hacman_drake.task.episodes import sample_episode
     from hacman_drake.envs.pose_alignment import VARIANT_CONFIGS, PoseAlignmentConfig
     from hacman_drake.task.summary import summarize
@@ -102,9 +107,14 @@ def _run_episodes(args: argparse.Namespace) -> int:
     variant = dict(VARIANT_CONFIGS[args.variant])
     variant["object_set"] = args.object
     mode = getattr(policy, "mode", "point")  # a baseline's action mode (envs/action_modes.py)
-    config = PoseAlignmentConfig(**variant, max_steps=args.max_steps, goal_source=args.goal_source, action_mode=mode)
+    try:
+        config = PoseAlignmentConfig(**{**variant, "max_steps": args.max_steps, "goal_source": args.goal_source,
+                                        "action_mode": mode, **env_opts(args.env_opt)})
+    except TypeError as err:  # an --env-opt that is no config key
+        raise ConfigError(f"--env-opt: {err}") from err
     scenario = load_scenario(config.scenario_file)
     objects = load_object_set(args.object)
+    scene_pool = objects if config.scene_object_set is None else load_object_set(config.scene_object_set)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat
@@ -114,11 +124,14 @@ def _run_episodes(args: argparse.Namespace) -> int:
     runner = PolicyRunner(policy, config, scenario, meshcat=meshcat)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"run: {name}, object set {args.object}, variant {args.variant}, {args.episodes} episodes")
+    opts = "".join(f", {o}" for o in args.env_opt)
+    print(f"run: {name}, object set {args.object}, variant {args.variant}{opts}, {args.episodes} episodes")
     results, pictured = [], False
     for i in range(args.episodes):
         rng = np.random.default_rng(args.seed + i)
         episode = sample_episode(objects, config.task, scenario.bin_bounds, config.placement_margin, config.planar_goal_range, rng)
+        episode = with_clutter(episode, scene_pool, config.scene_objects, scenario.bin_bounds, config.scene_seed,
+                               config.scene_clearance)
         res = runner.run_episode(episode, keep_frames=(i == 0))
         results.append(res)
         truth = (f"; actual: {100 * res.true_goal_distance:.1f} cm, success {res.true_success}"

@@ -22,6 +22,7 @@ from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.pose_alignment import PoseAlignmentConfig
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of
 from hacman_drake.scenario import Scenario
+from hacman_drake.station.parking import parking_pose
 from hacman_drake.task import rules
 from hacman_drake.task.diagram import MakeTaskDiagram, TaskDiagram
 from hacman_drake.task.drake_world import DrakeTaskWorld
@@ -62,20 +63,24 @@ class PolicyRunner:
     def __init__(self, policy, config: PoseAlignmentConfig, scenario: Scenario, meshcat: Any = None):
         self.policy, self.config, self.scenario, self.meshcat = policy, config, scenario, meshcat
         self.goal_source = config.goal_source
-        self._worlds: dict[str, DrakeTaskWorld] = {}
+        self._worlds: dict[str | tuple, DrakeTaskWorld] = {}  # by object name (and scene-object names)
 
-    def world_for(self, spec) -> DrakeTaskWorld:
-        if spec.name not in self._worlds:
+    def world_for(self, spec, scene: tuple = ()) -> DrakeTaskWorld:
+        """The world of target `spec`, with the scene objects `scene` (clutter) beside it."""
+        key = spec.name if not scene else (spec.name, *(s.name for s in scene))
+        if key not in self._worlds:
             scenario = dc.replace(self.scenario, object_sdf=str(spec.sdf_path))
+            if scene:
+                scenario = dc.replace(scenario, scene_object_sdfs=[str(s.sdf_path) for s in scene])
             task = MakeTaskDiagram(scenario, self.config.perception, self.config.primitive, meshcat=self.meshcat,
                                    policy=self.policy, goal_source=self.goal_source)
             world = DrakeTaskWorld(task)
             self._set_goal(world, None)
-            self._worlds[spec.name] = world
-        return self._worlds[spec.name]
+            self._worlds[key] = world
+        return self._worlds[key]
 
-    def task_for(self, spec) -> TaskDiagram:
-        return self.world_for(spec).task
+    def task_for(self, spec, scene: tuple = ()) -> TaskDiagram:
+        return self.world_for(spec, scene).task
 
     def _set_goal(self, world: DrakeTaskWorld, goal) -> None:
         """Fixed inputs outlive a context restore: set the episode's goal once, before its resets."""
@@ -84,8 +89,9 @@ class PolicyRunner:
         else:
             world.task.goal_input.FixValue(world.root, RigidTransform() if goal is None else RigidTransform(goal))
 
-    def _reset(self, world: DrakeTaskWorld, episode: Episode, X_WO: np.ndarray) -> None:
-        reset_episode(world, X_WO, episode.sampling_seed, self.scenario.gripper_home, self.config.reset_settle)
+    def _reset(self, world: DrakeTaskWorld, episode: Episode, X_WO: np.ndarray, scene_poses=()) -> None:
+        reset_episode(world, X_WO, episode.sampling_seed, self.scenario.gripper_home, self.config.reset_settle,
+                      scene_poses, self.config.scene_settle_max)
 
     def _start_above_object(self, world: DrakeTaskWorld) -> None:
         """Delta mode's start, as the env's reset: the gripper above the observed object's box."""
@@ -97,14 +103,14 @@ class PolicyRunner:
         world.initialize()
 
     def run_episode(self, episode: Episode, keep_frames: bool = False) -> EpisodeResult:
-        world = self.world_for(episode.spec)
+        world = self.world_for(episode.spec, episode.scene_specs)
         task, cfg, root = world.task, self.config, world.root
-        if self.goal_source == "registration":  # record the goal cloud as a real setup would
-            self._reset(world, episode, episode.X_WG)
+        if self.goal_source == "registration":  # record the goal cloud as a real setup would (the target alone)
+            self._reset(world, episode, episode.X_WG, [parking_pose(i) for i in range(len(episode.X_WS))])
             self._set_goal(world, goal_cloud_of(world.observe()))
         else:
             self._set_goal(world, episode.X_WG)
-        self._reset(world, episode, episode.X_WO0)
+        self._reset(world, episode, episode.X_WO0, episode.X_WS)
         delta = self.config.action_mode == "delta"
         if delta:
             self._start_above_object(world)

@@ -7,6 +7,8 @@ a sensor. A hardware build exports the same non-cheat ports.
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
 
 from pydrake.geometry import (
     MakeRenderEngineVtk,
@@ -19,6 +21,7 @@ from pydrake.geometry import (
     RoleAssign,
     SceneGraph,
 )
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, ModelInstanceIndex
@@ -30,8 +33,13 @@ from hacman_drake.scenario import Scenario
 from hacman_drake.station.camera_scene import add_camera_scene
 from hacman_drake.station.cameras import camera_pose
 from hacman_drake.station.hardware import MakeHardwareStationInterface
-from hacman_drake.station.parsing import add_models
+from hacman_drake.station.parking import parking_pose
+from hacman_drake.station.parsing import add_models, model_text
 from hacman_drake.station.station import Station, StationError  # noqa: F401 (re-exported)
+
+# Scene objects are drawn brown (as in the paper's clutter figure) to tell them from the target.
+SCENE_OBJECT_DIFFUSE = "<diffuse>0.45 0.3 0.15 1</diffuse>"
+
 
 def _add_model(parser: Parser, path: str, what: str) -> ModelInstanceIndex:
     try:
@@ -59,6 +67,26 @@ def _set_dissipation(plant: MultibodyPlant, scene_graph: SceneGraph, body: Body,
         scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
+def _add_scene_objects(plant: MultibodyPlant, scene_graph: SceneGraph, scenario: Scenario) -> list[Body]:
+    """The clutter: each scene object file as model `scene{i}::<name>`, parked away from the bin
+    (task/clutter.parking_pose) until an episode reset places it."""
+    bodies = []
+    for i, path in enumerate(scenario.scene_object_sdfs):
+        try:
+            text = re.sub(r"<diffuse>[^<]*</diffuse>", SCENE_OBJECT_DIFFUSE, model_text(path))
+            instances = Parser(plant, f"scene{i}").AddModelsFromString(text, Path(path).suffix.lstrip(".").lower())
+        except Exception as err:  # Drake raises RuntimeError with the parse log
+            raise StationError(f"cannot load scene object {i} from {path}: {err}") from err
+        if len(instances) != 1:
+            raise StationError(f"the scene object file {path} must hold exactly one model, found {len(instances)}")
+        body = _single_body(plant, instances[0], path)
+        if scenario.object_dissipation is not None:
+            _set_dissipation(plant, scene_graph, body, scenario.object_dissipation)
+        plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(parking_pose(i)))
+        bodies.append(body)
+    return bodies
+
+
 def add_camera(builder: DiagramBuilder, scene_graph: SceneGraph, config: CameraConfig) -> RgbdSensor:
     """An RgbdSensor for `config` (its renderer added to the scene graph on first use)."""
     if not scene_graph.HasRenderer(config.renderer_name):
@@ -79,6 +107,10 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     outputs: gripper.state (12), {camera}.depth_image (32F, m), {camera}.label_image,
              {camera}.rgb_image, {camera}.X_WC
     sim-only outputs: cheat.body_poses, cheat.query_object, cheat.contact_results
+
+    `scenario.scene_object_sdfs` adds clutter: free bodies labelled by their own body index, so
+    label segmentation sees them as background, and colliding with everything, so the
+    pre-contact check and the physics treat them as obstacles.
     """
     if hardware:
         return MakeHardwareStationInterface(scenario, lcm)
@@ -95,6 +127,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     object_body = _single_body(plant, obj, scenario.object_sdf)
     if scenario.object_dissipation is not None:
         _set_dissipation(plant, scene_graph, object_body, scenario.object_dissipation)
+    scene_bodies = _add_scene_objects(plant, scene_graph, scenario)
     plant.mutable_gravity_field().set_gravity_vector(scenario.gravity)
     plant.Finalize()
 
@@ -127,4 +160,4 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
 
     diagram = builder.Build()
     diagram.set_name("hacman_station")
-    return Station(diagram, scenario, plant, scene_graph, object_body, gripper, visualizer)
+    return Station(diagram, scenario, plant, scene_graph, object_body, gripper, visualizer, scene_bodies)

@@ -27,3 +27,4 @@ class Station:
     object_body: Body | None = None
     gripper: ModelInstanceIndex | None = None
     meshcat_visualizer: MeshcatVisualizer | None = None
+    scene_object_bodies: list[Body] = dc.field(default_factory=list)  # clutter (scenario.scene_object_sdfs)

@@ -20,6 +20,7 @@ from hacman_drake.control.driver import SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveExecutor
 from hacman_drake.perception.observation import Observation
 from hacman_drake.task.diagram import TaskDiagram
+from hacman_drake.task.world import on_table
 
 
 class DrakeTaskWorld:
@@ -32,6 +33,7 @@ class DrakeTaskWorld:
         self.root = self.simulator.get_mutable_context()
         st = task.station
         self._plant, self._body = st.plant, st.object_body
+        self._scene_bodies = list(st.scene_object_bodies)
         self._plant_ctx = self._plant.GetMyMutableContextFromRoot(self.root)
         self._ex_ctx = task.executor.GetMyMutableContextFromRoot(self.root)
         self._observer_ctx = task.observer.GetMyMutableContextFromRoot(self.root)
@@ -84,10 +86,16 @@ class DrakeTaskWorld:
         return False
 
     def object_is_still(self) -> bool:
+        """The target, and every scene object still on the table, below the settle speeds."""
         cfg = self.executor.config
-        V = self._plant.EvalBodySpatialVelocityInWorld(self._plant_ctx, self._body)
-        return bool(np.linalg.norm(V.translational()) < cfg.settled_speed
-                    and np.linalg.norm(V.rotational()) < cfg.settled_angular_speed)
+        for body in (self._body, *self._scene_bodies):
+            if body is not self._body and not on_table(self._plant.EvalBodyPoseInWorld(self._plant_ctx, body).translation()):
+                continue  # fell off the table: it never comes to rest, and it is out of the task
+            V = self._plant.EvalBodySpatialVelocityInWorld(self._plant_ctx, body)
+            if not (np.linalg.norm(V.translational()) < cfg.settled_speed
+                    and np.linalg.norm(V.rotational()) < cfg.settled_angular_speed):
+                return False
+        return True
 
     # -- the task's TaskWorld -----------------------------------------------------------------------
     def restore_initial(self) -> None:
@@ -112,6 +120,17 @@ class DrakeTaskWorld:
 
     def object_pose(self) -> np.ndarray:
         return self._plant.EvalBodyPoseInWorld(self._plant_ctx, self._body).GetAsMatrix4()
+
+    def set_scene_object_poses(self, poses: list[np.ndarray]) -> None:
+        """Teleport the scene objects (in the station's order), at rest."""
+        if len(poses) != len(self._scene_bodies):
+            raise ValueError(f"{len(poses)} poses for {len(self._scene_bodies)} scene objects")
+        for body, X in zip(self._scene_bodies, poses):
+            self._plant.SetFreeBodyPose(self._plant_ctx, body, RigidTransform(np.asarray(X, float)))
+            self._plant.SetFreeBodySpatialVelocity(self._plant_ctx, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
+
+    def scene_object_poses(self) -> list[np.ndarray]:
+        return [self._plant.EvalBodyPoseInWorld(self._plant_ctx, b).GetAsMatrix4() for b in self._scene_bodies]
 
     def initialize(self) -> None:
         self.simulator.Initialize()

@@ -22,6 +22,9 @@ class Episode:
     X_WO0: np.ndarray  # initial object pose (4x4)
     X_WG: np.ndarray  # goal pose (4x4)
     scale: float = 1.0
+    # Clutter (task/clutter.py): the scene objects' specs and their initial poses (4x4), in order.
+    scene_specs: tuple = ()
+    X_WS: tuple = ()
 
 
 def scale_levels(scale_range: tuple[float, float], bins: int) -> np.ndarray:

@@ -7,6 +7,8 @@ Drake backend runs), and the same primitive driver and perception code run on it
 
 from __future__ import annotations
 
+import dataclasses as dc
+
 from hacman_drake.control.primitive import PrimitiveConfig
 from hacman_drake.envs.backend import WorldBackend
 from hacman_drake.perception.point_cloud import CameraFrame, PerceptionConfig, SegmentedCloud
@@ -22,8 +24,9 @@ class MujocoBackend(WorldBackend):
         self.scenario = scenario
         self.physics = physics or TwinPhysics()
 
-        def make_world(spec) -> TwinWorld:
-            scene = scene_from_scenario(scenario, object_sdf=spec.sdf_path)
+        def make_world(spec, clutter: tuple = ()) -> TwinWorld:
+            with_clutter = dc.replace(scenario, scene_object_sdfs=[str(s.sdf_path) for s in clutter]) if clutter else scenario
+            scene = scene_from_scenario(with_clutter, object_sdf=spec.sdf_path)
             return TwinWorld(scene, scenario, primitive, self.physics, perception)
 
         super().__init__(make_world, scenario.gripper_home, reset_settle)

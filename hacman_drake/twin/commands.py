@@ -7,7 +7,7 @@ import os
 import shlex
 import sys
 
-from hacman_drake.cli_args import RUNS_DIR, out_dir, positive_int
+from hacman_drake.cli_args import RUNS_DIR, env_opts, out_dir, positive_int
 
 
 def add_parser(subparsers) -> None:
@@ -24,6 +24,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--episodes", type=positive_int, default=20)
     p.add_argument("--variant", default="single-planar")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
+    p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="env override for both engines, e.g. scene_objects=5 for a cluttered bin (repeatable)")
     p.add_argument("--out", type=out_dir, default=RUNS_DIR / "crosscheck",
                    help="report folder (default runs/crosscheck; the shipped one is models/crosscheck)")
     p.set_defaults(func=run)
@@ -40,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         policy="checkpoint" if args.checkpoint else (args.policy or "scripted"),
         checkpoint=args.checkpoint,
+        env_overrides=env_opts(args.env_opt),
     )
     if config.episodes < 1:
         print("crosscheck: --episodes must be at least 1", file=sys.stderr)

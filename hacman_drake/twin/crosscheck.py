@@ -39,6 +39,7 @@ class CrosscheckConfig:
     seed: int = 0
     policy: str = "scripted"  # scripted | random | checkpoint
     checkpoint: str | None = None
+    env_overrides: dict = dc.field(default_factory=dict)  # make_env overrides, e.g. scene_objects=5
 
 
 @dc.dataclass
@@ -50,6 +51,7 @@ class Step:
     executed: bool
     X_WO: np.ndarray
     goal_distance: float
+    X_WS: list = dc.field(default_factory=list)  # the scene objects' poses after the step (clutter)
 
 
 @dc.dataclass
@@ -63,6 +65,7 @@ class Episode:
     success: bool
     final_goal_distance: float
     failure: str
+    X_WS0: list = dc.field(default_factory=list)  # the scene objects' initial poses (clutter)
 
 
 @dc.dataclass
@@ -137,7 +140,8 @@ def make_policy(config: CrosscheckConfig) -> Policy:
 def make_envs(config: CrosscheckConfig) -> dict:
     from hacman_drake.envs import make_env
 
-    return {e: make_env(config.variant, seed=config.seed, engine=e, object_set=config.object_set) for e in ENGINES}
+    return {e: make_env(config.variant, seed=config.seed, engine=e, object_set=config.object_set, **config.env_overrides)
+            for e in ENGINES}
 
 
 def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
@@ -145,7 +149,7 @@ def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
         policy.reset(seed)
     obs, info = env.reset(seed=seed)
     e = env.unwrapped
-    X0, XG = e.object_pose(), e.goal_pose
+    X0, XG, XS0 = e.object_pose(), e.goal_pose, e.scene_object_poses()
     steps: list[Step] = []
     success, failure, dist = bool(info["success"]), "", float(info["goal_distance"])
     done = success
@@ -155,10 +159,11 @@ def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
         contact, normal = obs["points"][idx].astype(float).copy(), obs["normals"][idx].astype(float).copy()
         obs, _, terminated, truncated, info = env.step(action)
         dist = float(info["goal_distance"])
-        steps.append(Step(idx, np.asarray(action["motion"], float).copy(), contact, normal, bool(info["action_executed"]), e.object_pose(), dist))
+        steps.append(Step(idx, np.asarray(action["motion"], float).copy(), contact, normal, bool(info["action_executed"]), e.object_pose(), dist,
+                          e.scene_object_poses()))
         success, failure = bool(info["success"]), info["failure"]
         done = terminated or truncated
-    return Episode(engine, seed, info["object_name"], X0, XG, steps, success, dist, failure)
+    return Episode(engine, seed, info["object_name"], X0, XG, steps, success, dist, failure, XS0)
 
 
 def _nearest_object_point(obs: dict, p: np.ndarray) -> int:
@@ -176,6 +181,9 @@ def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
         if mode in ("command", "resync"):
             if mode == "resync":
                 backend.set_object_pose(source.X_WO0 if k == 0 else source.steps[k - 1].X_WO)  # at rest
+                scene = source.X_WS0 if k == 0 else source.steps[k - 1].X_WS
+                if scene:  # the clutter too
+                    backend.world.set_scene_object_poses(scene)
             outcome = backend.execute(PrimitiveCommand(k + 1, s.contact, s.normal, s.motion))
             executed = outcome.executed
         else:
@@ -292,7 +300,9 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
         f"Command: `{command}`",
         "",
         f"Variant `{c.variant}`, object set `{c.object_set}`, policy `{c.policy}`"
-        + (f" (`{c.checkpoint}`)" if c.checkpoint else "") + f", {c.episodes} episodes, seeds {c.seed}..{c.seed + c.episodes - 1}. "
+        + (f" (`{c.checkpoint}`)" if c.checkpoint else "")
+        + "".join(f", `{k}={v}`" for k, v in c.env_overrides.items())
+        + f", {c.episodes} episodes, seeds {c.seed}..{c.seed + c.episodes - 1}. "
         "Same seed = same object, initial pose and goal in both engines.",
         "",
         "## Closed loop (each engine acts on its own observations)",

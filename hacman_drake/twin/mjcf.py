@@ -39,12 +39,18 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from hacman_drake.station.cameras import camera_pose, fov_y_deg
+from hacman_drake.station.parking import parking_pose
 from hacman_drake.twin.scene import Geom, Link, Model, Pose, TaskScene, matrix_to_quat
 
 VISUAL_GROUP = 1
 COLLISION_GROUP = 3
 GRIPPER = "gripper"
 OBJECT = "object"
+
+
+def scene_object_prefix(i: int) -> str:
+    """The MJCF name prefix of scene object i (clutter), as Drake's `scene{i}::` model scope."""
+    return f"scene{i}"
 
 
 @dc.dataclass
@@ -144,10 +150,11 @@ def _gripper_chain(model: Model) -> list[str]:
     return out
 
 
-def _object_body(model: Model) -> list[str]:
+def _object_body(model: Model, prefix: str = OBJECT, pos: np.ndarray | None = None) -> list[str]:
     link = model.links[0]
-    out = [f'<body name="{OBJECT}/{link.name}">', f'<freejoint name="{OBJECT}/free"/>', _inertial_xml(link)]
-    out += [_geom_xml(OBJECT, g) for g in link.geoms]
+    where = "" if pos is None else f' pos="{_v(pos)}"'
+    out = [f'<body name="{prefix}/{link.name}"{where}>', f'<freejoint name="{prefix}/free"/>', _inertial_xml(link)]
+    out += [_geom_xml(prefix, g) for g in link.geoms]
     out.append("</body>")
     return out
 
@@ -167,9 +174,16 @@ def _pairs(scene: TaskScene, physics: TwinPhysics) -> list[str]:
     fixed = _collisions([(m.name, g) for m in scene.fixed_models for link in m.links for g in link.geoms])
     grip = _collisions([(GRIPPER, g) for link in scene.gripper.links for g in link.geoms])
     obj = _collisions([(OBJECT, g) for g in scene.object.links[0].geoms])
+    groups = [(obj, fixed), (obj, grip), (grip, fixed)]
+    # Clutter: each scene object against the fixed models, the gripper, the target and the
+    # scene objects before it (after the target's pairs, so a scene without clutter is unchanged).
+    clutter = [_collisions([(scene_object_prefix(i), g) for g in m.links[0].geoms])
+               for i, m in enumerate(scene.scene_objects)]
+    for i, s in enumerate(clutter):
+        groups += [(s, fixed), (s, grip), (s, obj)] + [(s, clutter[j]) for j in range(i)]
     out = []
     solref, solimp = _v(physics.solref_values()), _v(physics.solimp)
-    for group_a, group_b in ((obj, fixed), (obj, grip), (grip, fixed)):
+    for group_a, group_b in groups:
         for ma, ga in group_a:
             for mb, gb in group_b:
                 mu = combined_friction(ga.contact.mu_dynamic, gb.contact.mu_dynamic)
@@ -184,6 +198,7 @@ def _pairs(scene: TaskScene, physics: TwinPhysics) -> list[str]:
 def _mesh_assets(scene: TaskScene) -> list[str]:
     out = []
     models = [(m.name, m) for m in scene.fixed_models] + [(GRIPPER, scene.gripper), (OBJECT, scene.object)]
+    models += [(scene_object_prefix(i), m) for i, m in enumerate(scene.scene_objects)]
     for name, model in models:
         for link in model.links:
             for g in link.geoms:
@@ -219,6 +234,8 @@ def emit_mjcf(scene: TaskScene, physics: TwinPhysics | None = None) -> str:
         lines += _static_body(model)
     lines += _gripper_chain(scene.gripper)
     lines += _object_body(scene.object)
+    for i, m in enumerate(scene.scene_objects):  # parked off the table, as in the Drake station
+        lines += _object_body(m, scene_object_prefix(i), parking_pose(i)[:3, 3])
     lines += [_camera_xml(c) for c in scene.cameras]
     lines += ["</worldbody>", "<contact>", *_pairs(scene, physics), "</contact>", "<actuator>"]
     for j in scene.gripper.joints:
@@ -234,6 +251,10 @@ def gripper_joint_names(scene: TaskScene) -> list[str]:
 
 def object_body_name(scene: TaskScene) -> str:
     return f"{OBJECT}/{scene.object.links[0].name}"
+
+
+def scene_object_body_names(scene: TaskScene) -> list[str]:
+    return [f"{scene_object_prefix(i)}/{m.links[0].name}" for i, m in enumerate(scene.scene_objects)]
 
 
 def object_pose7(X_WO: np.ndarray) -> np.ndarray:

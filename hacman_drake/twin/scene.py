@@ -261,7 +261,8 @@ def parse_sdf(path: str | Path) -> Model:
 
 @dc.dataclass
 class TaskScene:
-    """Everything both engines need: the four models plus the scenario's cameras, gravity and home."""
+    """Everything both engines need: the four models plus the scenario's cameras, gravity and home,
+    and the clutter (scene objects: free single-link models, obstacles without a goal)."""
 
     table: Model
     bin: Model
@@ -270,6 +271,7 @@ class TaskScene:
     cameras: list[CameraConfig]
     gravity: np.ndarray
     gripper_home: np.ndarray
+    scene_objects: list[Model] = dc.field(default_factory=list)
 
     @property
     def fixed_models(self) -> list[Model]:
@@ -279,8 +281,10 @@ class TaskScene:
 def scene_from_scenario(scenario: Scenario, object_sdf: str | Path | None = None) -> TaskScene:
     """Parse the scenario's SDF files (the object from `object_sdf` if given) into one scene."""
     obj = parse_sdf(object_sdf or scenario.object_sdf)
-    if len(obj.links) != 1 or obj.joints:
-        raise SceneError(f"object model {obj.source} must be a single free link")
+    scene_objects = [parse_sdf(p) for p in scenario.scene_object_sdfs]
+    for m in (obj, *scene_objects):
+        if len(m.links) != 1 or m.joints:
+            raise SceneError(f"object model {m.source} must be a single free link")
     gripper = parse_sdf(scenario.gripper_sdf)
     if [j.kind for j in gripper.joints] != ["prismatic"] * 3 + ["revolute"] * 3:
         raise SceneError("the gripper must be a chain of 3 prismatic then 3 revolute joints")
@@ -292,6 +296,7 @@ def scene_from_scenario(scenario: Scenario, object_sdf: str | Path | None = None
         cameras=list(scenario.cameras),
         gravity=np.asarray(scenario.gravity, float),
         gripper_home=np.asarray(scenario.gripper_home, float),
+        scene_objects=scene_objects,
     )
 
 

@@ -27,6 +27,7 @@ from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import CameraFrame, PerceptionConfig, SegmentedCloud, Segmentation, observe
 from hacman_drake.poses import quat_to_matrix
 from hacman_drake.scenario import Scenario
+from hacman_drake.task.world import on_table
 from hacman_drake.twin.mjcf import (
     COLLISION_GROUP,
     GRIPPER,
@@ -36,6 +37,7 @@ from hacman_drake.twin.mjcf import (
     gripper_joint_names,
     object_body_name,
     object_pose7,
+    scene_object_body_names,
 )
 from hacman_drake.twin.raycast import RayCamera
 from hacman_drake.twin.scene import TaskScene
@@ -59,6 +61,10 @@ class TwinWorld:
         free = m.body_jntadr[self.object_body]
         self._oq = int(m.jnt_qposadr[free])
         self._ov = int(m.jnt_dofadr[free])
+        # Clutter: each scene object's free-joint qpos and qvel addresses.
+        scene_bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in scene_object_body_names(scene)]
+        self._scene_q = [int(m.jnt_qposadr[m.body_jntadr[b]]) for b in scene_bodies]
+        self._scene_v = [int(m.jnt_dofadr[m.body_jntadr[b]]) for b in scene_bodies]
         self.kp, self.kd = scenario.gripper_gains.vectors()
         self.home = np.asarray(scenario.gripper_home, float)
 
@@ -124,7 +130,10 @@ class TwinWorld:
         return self.gripper_q()
 
     def object_pose(self) -> np.ndarray:
-        q = self.data.qpos[self._oq : self._oq + 7]
+        return self._pose_at(self._oq)
+
+    def _pose_at(self, qadr: int) -> np.ndarray:
+        q = self.data.qpos[qadr : qadr + 7]
         X = np.eye(4)
         X[:3, :3] = quat_to_matrix(q[3:7])
         X[:3, 3] = q[:3]
@@ -136,10 +145,28 @@ class TwinWorld:
         self.data.qvel[self._ov : self._ov + 6] = 0.0
         mujoco.mj_kinematics(self.model, self.data)
 
+    def set_scene_object_poses(self, poses: list[np.ndarray]) -> None:
+        """Teleport the scene objects (in the scene's order), at rest."""
+        if len(poses) != len(self._scene_q):
+            raise ValueError(f"{len(poses)} poses for {len(self._scene_q)} scene objects")
+        for q, v, X in zip(self._scene_q, self._scene_v, poses):
+            self.data.qpos[q : q + 7] = object_pose7(np.asarray(X, float))
+            self.data.qvel[v : v + 6] = 0.0
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def scene_object_poses(self) -> list[np.ndarray]:
+        return [self._pose_at(q) for q in self._scene_q]
+
     def object_is_still(self) -> bool:
+        """The target, and every scene object still on the table, below the settle speeds (Drake's rule)."""
         config = self.executor.config
-        v = self.data.qvel[self._ov : self._ov + 6]  # world linear velocity of the origin, body angular
-        return bool(np.linalg.norm(v[:3]) < config.settled_speed and np.linalg.norm(v[3:]) < config.settled_angular_speed)
+        for q, v0 in ((self._oq, self._ov), *zip(self._scene_q, self._scene_v)):
+            if q != self._oq and not on_table(self.data.qpos[q : q + 3]):
+                continue
+            v = self.data.qvel[v0 : v0 + 6]  # world linear velocity of the origin, body angular
+            if not (np.linalg.norm(v[:3]) < config.settled_speed and np.linalg.norm(v[3:]) < config.settled_angular_speed):
+                return False
+        return True
 
     def gripper_collides(self, margin: float = 0.0) -> bool:
         """Drake's rule: any gripper collision geometry within `margin` of (or into) another one."""
