@@ -62,3 +62,11 @@ def pose_error(X_a: np.ndarray, X_b: np.ndarray) -> tuple[float, float]:
     dR = X_a[:3, :3].T @ X_b[:3, :3]
     angle = np.degrees(np.arccos(np.clip((np.trace(dR) - 1.0) / 2.0, -1.0, 1.0)))
     return float(np.linalg.norm(X_a[:3, 3] - X_b[:3, 3])), float(angle)
+
+
+def turn_over_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """How far an object turned over from orientation R_a to R_b, in degrees: the angle between the
+    world's up direction seen in the object's frame before and after. A spin about the vertical
+    counts 0 whatever face the object rests on; a tip onto a neighbouring face of a cube is 90."""
+    up_a, up_b = np.asarray(R_a)[2, :], np.asarray(R_b)[2, :]
+    return float(np.degrees(np.arccos(np.clip(up_a @ up_b, -1.0, 1.0))))

@@ -39,9 +39,9 @@ ENGINES = ("drake", "mujoco")
 
 
 def tilt_deg(R0: np.ndarray, R1: np.ndarray) -> float:
-    """How far the object turned over between two orientations: world up in the object frame."""
-    u0, u1 = R0.T[:, 2], R1.T[:, 2]
-    return float(np.degrees(np.arccos(np.clip(u0 @ u1, -1.0, 1.0))))
+    from hacman_drake.poses import turn_over_deg
+
+    return turn_over_deg(R0, R1)
 
 
 def parse_twin_physics(items: list[str]):

@@ -22,7 +22,10 @@ def add_parser(subparsers) -> None:
                      help="scripted push policy (default), or seeded random pushes (long episodes)")
     p.add_argument("--object-set", default="single-cube")
     p.add_argument("--episodes", type=positive_int, default=20)
-    p.add_argument("--variant", default="single-planar")
+    p.add_argument("--variant", default=None,
+                   help="task variant (default: the checkpoint's own, from its meta.json; else single-planar)")
+    p.add_argument("--closed-loop-only", action="store_true",
+                   help="only the closed-loop episodes in both engines (no open-loop replays; ~4x faster)")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="env override for both engines, e.g. scene_objects=5 for a cluttered bin (repeatable)")
@@ -43,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
         policy="checkpoint" if args.checkpoint else (args.policy or "scripted"),
         checkpoint=args.checkpoint,
         env_overrides=env_opts(args.env_opt),
+        replays=not args.closed_loop_only,
     )
     if config.episodes < 1:
         print("crosscheck: --episodes must be at least 1", file=sys.stderr)

@@ -4,7 +4,9 @@ For each episode seed both envs draw the same object, initial pose and goal (the
 sampler, same seed). Then:
 
 * closed loop: the policy acts on each engine's own observations; success and final goal
-  distance per engine, with 95% intervals (Wilson for rates, Student t for means);
+  distance per engine, with 95% intervals (Wilson for rates, Student t for means), paired by seed
+  (exact McNemar); for 6D variants also how often a push turned the object over (>= 60 deg) and
+  the success on the episodes whose goal needs the object turned over (a flip or a tip);
 * open loop: one engine's recorded actions are replayed in the other, in three ways: the
   *command* (contact point, normal and motion actually executed, straight to the backend), the
   *action* (point index + motion, through the env, so the index picks a point of the
@@ -25,21 +27,38 @@ import numpy as np
 
 from hacman_drake.control.primitive import PrimitiveCommand
 from hacman_drake.policy.decision import Decision, Policy
-from hacman_drake.poses import pose_error
+from hacman_drake.poses import pose_error, turn_over_deg
 from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
 ENGINES = ("drake", "mujoco")
+TURN_OVER_DEG = 60.0  # a push that turns the object over by this much tipped or flipped it
+GOAL_TURN_DEG = 45.0  # a goal this far turned over from the start needs at least one tip or flip
+
+
+def checkpoint_variant(checkpoint: str) -> str | None:
+    """The variant a checkpoint was trained on (its meta.json), or None when it does not say."""
+    try:
+        from hacman_drake.learning.checkpoint import load_checkpoint
+
+        return load_checkpoint(checkpoint)[3].get("variant")
+    except Exception:  # noqa: BLE001 - a bad checkpoint is reported when the policy loads
+        return None
 
 
 @dc.dataclass
 class CrosscheckConfig:
-    variant: str = "single-planar"
+    variant: str | None = None  # None: the checkpoint's variant, else single-planar
     object_set: str = "single-cube"
     episodes: int = 20
     seed: int = 0
     policy: str = "scripted"  # scripted | random | checkpoint
     checkpoint: str | None = None
     env_overrides: dict = dc.field(default_factory=dict)  # make_env overrides, e.g. scene_objects=5
+    replays: bool = True  # False: closed loop only (no open-loop replays; ~4x cheaper)
+
+    def __post_init__(self) -> None:
+        if self.variant is None:
+            self.variant = (checkpoint_variant(self.checkpoint) if self.checkpoint else None) or "single-planar"
 
 
 @dc.dataclass
@@ -51,6 +70,7 @@ class Step:
     executed: bool
     X_WO: np.ndarray
     goal_distance: float
+    turn_over_deg: float = 0.0  # how far this push turned the object over
     X_WS: list = dc.field(default_factory=list)  # the scene objects' poses after the step (clutter)
 
 
@@ -66,6 +86,15 @@ class Episode:
     final_goal_distance: float
     failure: str
     X_WS0: list = dc.field(default_factory=list)  # the scene objects' initial poses (clutter)
+
+    @property
+    def goal_turn_deg(self) -> float:
+        """How far the goal is turned over from the start (0 planar; ~90 or ~180 for a tip or flip)."""
+        return turn_over_deg(self.X_WO0[:3, :3], self.X_WG[:3, :3])
+
+    @property
+    def max_turn_over_deg(self) -> float:
+        return max((s.turn_over_deg for s in self.steps), default=0.0)
 
 
 @dc.dataclass
@@ -157,10 +186,12 @@ def run_closed_loop(env, engine: str, seed: int, policy: Policy) -> Episode:
         action = policy.decide(obs).action
         idx = int(action["point"])
         contact, normal = obs["points"][idx].astype(float).copy(), obs["normals"][idx].astype(float).copy()
+        R_before = e.object_pose()[:3, :3]
         obs, _, terminated, truncated, info = env.step(action)
         dist = float(info["goal_distance"])
-        steps.append(Step(idx, np.asarray(action["motion"], float).copy(), contact, normal, bool(info["action_executed"]), e.object_pose(), dist,
-                          e.scene_object_poses()))
+        X = e.object_pose()
+        steps.append(Step(idx, np.asarray(action["motion"], float).copy(), contact, normal, bool(info["action_executed"]), X, dist,
+                          turn_over_deg=turn_over_deg(R_before, X[:3, :3]), X_WS=e.scene_object_poses()))
         success, failure = bool(info["success"]), info["failure"]
         done = terminated or truncated
     return Episode(engine, seed, info["object_name"], X0, XG, steps, success, dist, failure, XS0)
@@ -217,7 +248,7 @@ def run_crosscheck(config: CrosscheckConfig, log: Callable[[str], None] = print)
             seed = config.seed + i
             for engine in ENGINES:
                 episodes[engine].append(run_closed_loop(envs[engine], engine, seed, policy))
-            for src, dst in (("drake", "mujoco"), ("mujoco", "drake")):
+            for src, dst in (("drake", "mujoco"), ("mujoco", "drake")) if config.replays else ():
                 for mode in ("command", "resync", "action"):
                     replays += replay(envs[dst], episodes[src][-1], mode)
             d, m = episodes["drake"][-1], episodes["mujoco"][-1]
@@ -243,6 +274,22 @@ def closed_loop_rows(result: CrosscheckResult) -> list[dict]:
         steps = mean_interval(np.array([len(e.steps) for e in eps], float))
         rows.append(dict(engine=engine, episodes=n, successes=k, success_rate=k / max(n, 1), success_lo=lo, success_hi=hi,
                          final_dist_cm=m, final_dist_lo=mlo, final_dist_hi=mhi, steps_mean=steps[0]))
+    return rows
+
+
+def turn_over_rows(result: CrosscheckResult) -> list[dict]:
+    """Per engine: pushes that turned the object over, and success where the goal needs a turn."""
+    rows = []
+    for engine, eps in result.episodes.items():
+        executed = [s for e in eps for s in e.steps if s.executed]
+        k = sum(s.turn_over_deg >= TURN_OVER_DEG for s in executed)
+        lo, hi = wilson_interval(k, len(executed))
+        need = [e for e in eps if e.goal_turn_deg >= GOAL_TURN_DEG]
+        ks = sum(e.success for e in need)
+        slo, shi = wilson_interval(ks, len(need))
+        rows.append(dict(engine=engine, executed_pushes=len(executed), turned_over=k, turned_over_share=k / max(len(executed), 1),
+                         turned_over_lo=lo, turned_over_hi=hi, episodes_turn_goal=len(need), turn_goal_successes=ks,
+                         turn_goal_lo=slo, turn_goal_hi=shi))
     return rows
 
 
@@ -279,7 +326,8 @@ def _episode_rows(result: CrosscheckResult) -> list[dict]:
         for e in eps:
             rows.append(dict(engine=engine, seed=e.seed, object=e.object_name, success=int(e.success), steps=len(e.steps),
                              final_dist_cm=e.final_goal_distance * 100.0, failure=e.failure,
-                             executed=sum(s.executed for s in e.steps)))
+                             executed=sum(s.executed for s in e.steps), goal_turn_deg=e.goal_turn_deg,
+                             max_turn_over_deg=e.max_turn_over_deg))
     return rows
 
 
@@ -290,8 +338,11 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
                                           ("replay", "replay.csv"), ("steps", "replay_steps.csv"), ("png", "crosscheck.png"))}
     closed, rep = closed_loop_rows(result), replay_rows(result)
     _write_csv(paths["episodes"], _episode_rows(result))
-    _write_csv(paths["replay"], rep)
-    _write_csv(paths["steps"], [dc.asdict(r) for r in result.replays])
+    if result.replays:
+        _write_csv(paths["replay"], rep)
+        _write_csv(paths["steps"], [dc.asdict(r) for r in result.replays])
+    else:
+        del paths["replay"], paths["steps"]
     plot(result, paths["png"])
     c = result.config
     lines = [
@@ -324,6 +375,28 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
         f"neither {pair['neither']}; exact McNemar p = {pair['mcnemar_p']:.3g}. Final distance, twin minus Drake: "
         f"{dd[0]:.2f} cm [{dd[1]:.2f}, {dd[2]:.2f}] (95% t, paired).",
         "",
+    ]
+    turns = turn_over_rows(result)
+    if any(r["episodes_turn_goal"] or r["turned_over"] for r in turns):
+        lines += [
+            f"## Turning the object over (6D): pushes that turned it >= {TURN_OVER_DEG:.0f} deg; episodes whose goal is "
+            f">= {GOAL_TURN_DEG:.0f} deg turned over from the start",
+            "",
+            "| engine | pushes turning it over / executed | 95% Wilson | turn-over goals solved | 95% Wilson |",
+            "|---|---|---|---|---|",
+        ]
+        for r in turns:
+            lines.append(
+                f"| {r['engine']} | {r['turned_over']}/{r['executed_pushes']} ({100 * r['turned_over_share']:.1f}%) | "
+                f"[{100 * r['turned_over_lo']:.1f}%, {100 * r['turned_over_hi']:.1f}%] | "
+                f"{r['turn_goal_successes']}/{r['episodes_turn_goal']} | [{100 * r['turn_goal_lo']:.0f}%, {100 * r['turn_goal_hi']:.0f}%] |")
+        lines.append("")
+    if not result.replays:
+        lines += ["Open-loop replays: not run (`--closed-loop-only`).", "",
+                  f"Files: `{paths['episodes'].name}` (per episode), `{paths['png'].name}`.", ""]
+        paths["md"].write_text("\n".join(lines))
+        return paths
+    lines += [
         "## Open loop (one engine's steps replayed in the other): object pose divergence after each step",
         "",
         "`command`: the contact point, normal and motion the recording engine executed, sent straight to the other backend. "
@@ -368,7 +441,8 @@ def plot(result: CrosscheckResult, path: Path) -> None:
             ax.plot(steps, mean, ls, color=color, lw=2, label=f"{src} -> {other}, {mode}")
     axes[0].set(xlabel="step", ylabel="object translation divergence (cm)", title="open-loop replay")
     axes[1].set(xlabel="step", ylabel="object rotation divergence (deg)", title="open-loop replay")
-    axes[0].legend(fontsize=8)
+    if result.replays:
+        axes[0].legend(fontsize=8)
     from matplotlib.ticker import MaxNLocator
 
     for ax in axes[:2]:

@@ -29,6 +29,7 @@ import dataclasses as dc
 import numpy as np
 
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
+from hacman_drake.poses import turn_over_deg as tilt_deg
 from hacman_drake.scenario import Scenario
 from hacman_drake.twin.mjcf import combined_friction
 
@@ -70,11 +71,6 @@ def quasi_static_setup(scenario: Scenario | None = None, wrist_kp: float = 2500.
     sc = dc.replace(scenario or Scenario())
     sc.gripper_gains = dc.replace(sc.gripper_gains, kp_rotation=wrist_kp, kd_rotation=2.0 * np.sqrt(wrist_kp))
     return sc, PrimitiveConfig(push_duration=push_duration, approach_duration=push_duration)
-
-
-def tilt_deg(R0: np.ndarray, R1: np.ndarray) -> float:
-    """How far an object turned over: the angle of the world's up direction seen in its frame."""
-    return float(np.degrees(np.arccos(np.clip(R0.T[:, 2] @ R1.T[:, 2], -1.0, 1.0))))
 
 
 @dc.dataclass

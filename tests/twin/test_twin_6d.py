@@ -1,0 +1,85 @@
+"""The twin on 6D episodes: starts and goals on any face, turning the cube over, the 6D cross-check."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hacman_drake.control.primitive import PrimitiveCommand
+from hacman_drake.envs import make_env
+from hacman_drake.poses import pose_error, turn_over_deg
+from hacman_drake.twin.crosscheck import CrosscheckConfig, run_crosscheck, write_report
+
+REPO = Path(__file__).resolve().parents[2]
+CHECKPOINT_6D = REPO / "models/checkpoints/single-6d-fixed-init/checkpoints/ckpt-000015928"
+
+
+@pytest.fixture(scope="module")
+def envs():
+    out = {e: make_env("single-6d", seed=0, engine=e) for e in ("drake", "mujoco")}
+    yield out
+    for env in out.values():
+        env.close()
+
+
+def test_6d_starts_rest_on_the_same_face_in_both_engines(envs):
+    off_base = 0
+    for seed in range(6):
+        poses = {}
+        for engine, env in envs.items():
+            env.reset(seed=seed)
+            e = env.unwrapped
+            poses[engine] = (e.object_pose(), e.goal_pose)
+        (Xd, Gd), (Xm, Gm) = poses["drake"], poses["mujoco"]
+        np.testing.assert_allclose(Gd, Gm)  # the same goal from the same seed
+        dt, dr = pose_error(Xd, Xm)
+        assert dt < 1.5e-3 and dr < 1.0, (seed, dt, dr)
+        off_base += turn_over_deg(np.eye(3), Xd[:3, :3]) > 45.0  # resting on a face other than its base
+    assert off_base >= 2
+
+
+# Two pushes that the quasi-static reference and both engines agree tip the cube onto a side face:
+# into the rear face at 5 cm with an upward motion, and a drag across the top face near its far edge.
+TIPPING_PUSHES = [((-0.03, 0.0, 0.05), (-1.0, 0.0, 0.0), (1.0, 0.0, 0.6)),
+                  ((0.02, 0.0, 0.06), (0.0, 0.0, 1.0), (1.0, 0.0, -0.3))]
+
+
+@pytest.mark.parametrize("contact, normal, motion", TIPPING_PUSHES)
+def test_a_tipping_push_turns_the_cube_onto_the_same_new_face_in_both_engines(envs, contact, normal, motion):
+    up = {}
+    for engine, env in envs.items():
+        env.reset(seed=0)
+        backend = env.unwrapped.backend
+        X0 = np.eye(4)
+        X0[2, 3] = 0.03
+        backend.set_object_pose(X0)
+        out = backend.execute(PrimitiveCommand(1, np.array(contact), np.array(normal), np.array(motion)))
+        X = backend.object_pose()
+        assert out.executed
+        assert turn_over_deg(np.eye(3), X[:3, :3]) == pytest.approx(90.0, abs=3.0), engine
+        assert X[2, 3] == pytest.approx(0.03, abs=1e-3), engine  # at rest on a face
+        up[engine] = X[2, :3]  # which face is up, in the cube's frame
+    assert up["drake"] @ up["mujoco"] > np.cos(np.radians(3.0))
+
+
+def test_closed_loop_6d_crosscheck_reports_turn_overs_and_the_paired_test(tmp_path):
+    config = CrosscheckConfig(variant="single-6d", policy="random", episodes=2, seed=3, replays=False)
+    result = run_crosscheck(config, log=lambda s: None)
+    d, m = result.episodes["drake"], result.episodes["mujoco"]
+    for a, b in zip(d, m):
+        np.testing.assert_allclose(a.X_WG, b.X_WG)
+        assert pose_error(a.X_WO0, b.X_WO0)[0] < 1.5e-3
+        assert a.steps and b.steps
+    assert not result.replays
+    paths = write_report(result, tmp_path, "test")
+    text = paths["md"].read_text()
+    assert "McNemar" in text and "not run" in text and "replay" not in paths
+    assert "max_turn_over_deg" in paths["episodes"].read_text()
+
+
+def test_crosscheck_takes_the_variant_from_the_checkpoint():
+    assert CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D)).variant == "single-6d-fixed-init"
+    assert CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D), variant="single-6d").variant == "single-6d"
+    assert CrosscheckConfig().variant == "single-planar"
