@@ -192,26 +192,27 @@ def run(args) -> dict:
 
 MEASURES = {
     "tilt": "turned over (final tilt of the up direction)",
-    "peak": "peak tilt during the push",
+    "peak": "peak tilt during the push (threshold --peak-deg)",
     "axis_turn": "object z axis turned (hacman-drake run's tilt)",
 }
 RUNS = {"drake": "Drake, own cloud", "mujoco": "twin, own cloud", "paired_mujoco": "twin, Drake's commands"}
 
 
-def summarize(trials: list[dict], tip_deg: float) -> dict:
+def summarize(trials: list[dict], tip_deg: float, peak_deg: float = 20.0) -> dict:
     """Per measure: the share of executed pushes at or over `tip_deg` per run, and the paired counts."""
     from hacman_drake.task.summary import mcnemar_exact, wilson_interval
 
     out = {}
     for measure in MEASURES:
+        threshold = peak_deg if measure == "peak" else tip_deg
         m_out = {}
         for key in RUNS:
             ex = [t[key] for t in trials if key in t and t[key]["executed"]]
-            k = sum(r[measure] >= tip_deg for r in ex)
+            k = sum(r[measure] >= threshold for r in ex)
             m_out[key] = dict(executed=len(ex), tipped=k, share=k / max(len(ex), 1), ci95=wilson_interval(k, len(ex)))
         both_ex = [t for t in trials if "drake" in t and t["drake"]["executed"] and t["paired_mujoco"]["executed"]]
-        d = [t["drake"][measure] >= tip_deg for t in both_ex]
-        m = [t["paired_mujoco"][measure] >= tip_deg for t in both_ex]
+        d = [t["drake"][measure] >= threshold for t in both_ex]
+        m = [t["paired_mujoco"][measure] >= threshold for t in both_ex]
         pair = dict(n=len(both_ex), both=sum(a and b for a, b in zip(d, m)), drake_only=sum(a and not b for a, b in zip(d, m)),
                     twin_only=sum(b and not a for a, b in zip(d, m)), neither=sum(not a and not b for a, b in zip(d, m)))
         pair["mcnemar_p"] = mcnemar_exact(pair["drake_only"], pair["twin_only"])
@@ -220,10 +221,10 @@ def summarize(trials: list[dict], tip_deg: float) -> dict:
     return out
 
 
-def report(summary: dict, tip_deg: float) -> str:
+def report(summary: dict, tip_deg: float, peak_deg: float = 20.0) -> str:
     lines = []
     for measure, title in MEASURES.items():
-        lines.append(f"{title} >= {tip_deg:.0f} deg, share of executed pushes (95% Wilson):")
+        lines.append(f"{title} >= {peak_deg if measure == 'peak' else tip_deg:.0f} deg, share of executed pushes (95% Wilson):")
         for key, name in RUNS.items():
             s = summary[measure][key]
             lines.append(f"  {name:24s} {s['tipped']:3d}/{s['executed']:3d} = {100 * s['share']:4.1f}% "
@@ -241,6 +242,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=10, help="random pushes per episode (1: every push from a reset pose)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tip-deg", type=float, default=60.0)
+    ap.add_argument("--peak-deg", type=float, default=20.0, help="threshold of the peak-tilt measure (rocking)")
     ap.add_argument("--drake-time-step", type=float, default=None, help="Drake plant step (default: the scenario's 10 ms)")
     ap.add_argument("--twin", nargs="*", default=[], metavar="KEY=VALUE", help="TwinPhysics overrides")
     ap.add_argument("--out", type=Path, default=None, help="write trials.json and summary.json here")
@@ -252,8 +254,8 @@ def main() -> None:
         pass
     load0 = os.getloadavg()[0]
     res = run(args)
-    summary = summarize(res["trials"], args.tip_deg)
-    print(report(summary, args.tip_deg))
+    summary = summarize(res["trials"], args.tip_deg, args.peak_deg)
+    print(report(summary, args.tip_deg, args.peak_deg))
     print(f"{args.primitives} trials in {res['wall_s']:.0f} s; load average {load0:.2f} at start, {os.getloadavg()[0]:.2f} at end")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

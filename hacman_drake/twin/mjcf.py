@@ -25,8 +25,13 @@ Mapping from the Drake station (see also hacman_drake/twin/README.md):
   contact stiffness of about E A / h = 1e7 * 0.0036 / 0.03 = 1.2e6 N/m (sub-micron sag). MuJoCo's
   soft constraints cannot be that stiff and stable at a useful step: the time constant must stay
   >= 2 timesteps. The twin uses the stiffest stable setting, solref = (2 dt, 1) (critically damped,
-  no bounce, as Hunt-Crossley dissipation 3 s/m at push speeds) and a solimp that reaches 0.99
-  impedance within 1 mm, so resting sag stays well under a millimetre.
+  no bounce, as Hunt-Crossley dissipation 3 s/m at push speeds) and solimp = (0.5, 0.99, 0.2 mm):
+  half impedance at first touch, 0.99 within 0.2 mm. Starting at 0.95 (as before) the stiff
+  constraint chatters step to step while the cube slides (vertical velocity +-0.4 x the sliding
+  speed, the table force alternating between 0 and 4 m g), which flips the friction at the finger:
+  a finger sliding up the cube's face pushed it *down* on average (-0.17 N per N of push, Coulomb
+  gives +0.545 up) and the cube never tipped where the quasi-static reference and Drake tip it
+  (twin/tipping.py, tests/twin/test_tipping.py). The cost is resting sag: 52 um instead of 2 um.
 * Time. Drake steps the plant at 10 ms; the twin steps MuJoCo at 2 ms (5 substeps per 10 ms
   control period) because MuJoCo's contact at 10 ms would need a 20 ms time constant.
 """
@@ -64,7 +69,7 @@ class TwinPhysics:
     impratio: float = 1.0
     # None -> (2 * timestep, 1.0): the stiffest time constant MuJoCo keeps stable.
     solref: tuple[float, float] | None = None
-    solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
+    solimp: tuple[float, float, float, float, float] = (0.5, 0.99, 0.0002, 0.5, 2.0)
     multiccd: bool = True  # several contact points between convex meshes (flat faces resting)
     iterations: int = 50
     torsional_friction: float = 0.0

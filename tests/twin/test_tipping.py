@@ -53,23 +53,26 @@ def test_level_push_slides_the_cube_at_every_height(engines, engine):
         assert r.moved_m[0] > 0.04, (engine, h, r)  # it slid
 
 
-def _tips(engine_backend, h: float) -> float:
-    r = controlled_push(engine_backend, HALF, h, UPWARD_DRAG)
-    assert r.executed
-    return r.peak_tilt_deg
+def onset_height(backend, heights, motion=UPWARD_DRAG, tipped_deg: float = 5.0) -> float:
+    """The lowest starting contact height whose push rocks the cube by >= tipped_deg (inf: none)."""
+    for h in heights:
+        r = controlled_push(backend, HALF, h, motion)
+        assert r.executed
+        if r.peak_tilt_deg >= tipped_deg:
+            return h
+    return float("inf")
 
 
-def test_upward_drag_tips_the_cube_above_the_threshold_in_drake(engines):
-    # The contact climbs from h0 to h0 + 0.9 cm: below 4.4 cm throughout at h0 = 2 cm (no tip);
-    # above it from the start at h0 = 4.5 cm (tips: the peak is the rocking the push leaves room for).
-    assert _tips(engines["drake"], 0.02) < 3.0
-    assert _tips(engines["drake"], 0.045) > 6.0
+HEIGHTS = [0.02 + 0.005 * k for k in range(8)]  # 2.0 .. 5.5 cm
+RISE = 3 * 0.02 * UPWARD_DRAG[2]  # the finger climbs 9 mm during the push
 
 
-@pytest.mark.xfail(strict=True, reason="MuJoCo's soft friction at the finger does not drag the face up at "
-                   "~1 cm/s of slip (mean vertical force on the cube -0.17 N per N of push where Coulomb "
-                   "gives +0.545), so the twin slides the cube where the quasi-static reference tips it; "
-                   "see hacman_drake/twin/README.md, 'Tipping'")
-def test_upward_drag_tips_the_cube_above_the_threshold_in_the_twin(engines):
-    assert _tips(engines["mujoco"], 0.02) < 3.0
-    assert _tips(engines["mujoco"], 0.045) > 6.0
+@pytest.mark.parametrize("engine, tolerance", [("drake", 0.0), ("mujoco", 0.01)])
+def test_upward_drag_tips_the_cube_where_the_contact_passes_the_threshold(engines, engine, tolerance):
+    # Tipping starts once the climbing contact passes 4.4 cm, so the lowest starting height that
+    # tips lies in [4.4 - 0.9, 4.4] cm. Drake lands in that band; the twin (MuJoCo's soft friction
+    # drags the face up at about half of mu_f, see twin/README.md 'Tipping') within 1 cm above it.
+    mu_g, mu_f = scenario_frictions(Scenario())
+    threshold = tip_thresholds(2 * HALF, mu_g, mu_f).finger_sliding_up
+    h0 = onset_height(engines[engine], HEIGHTS)
+    assert threshold - RISE - 0.005 <= h0 <= threshold + tolerance, (engine, h0)
