@@ -50,6 +50,11 @@ class HybridPolicy:
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
 
+    def reset(self, seed: int) -> None:
+        """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not
+        on how many decisions came before (the cross-check runs each seed in two engines)."""
+        self._rng = np.random.default_rng(seed)
+
     @classmethod
     def from_config(cls, agent: HybridTD3, cfg, seed: int = 0, meta: dict | None = None) -> "HybridPolicy":
         return cls(agent, cfg.network, cfg.algo, cfg.obs, seed=seed, cfg=cfg, meta=meta)

@@ -83,3 +83,19 @@ def test_crosscheck_takes_the_variant_from_the_checkpoint():
     assert CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D)).variant == "single-6d-fixed-init"
     assert CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D), variant="single-6d").variant == "single-6d"
     assert CrosscheckConfig().variant == "single-planar"
+
+
+def test_checkpoint_policy_decisions_depend_on_the_episode_seed_only(envs):
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+
+    policy = load_greedy_policy(str(CHECKPOINT_6D), device="cpu")
+    obs, _ = envs["drake"].reset(seed=4)
+    policy.reset(4)
+    first = policy.decide(obs).action
+    # Other decisions in between (the other engine's, in the cross-check) draw other subsamples:
+    others = [policy.decide(obs).action["point"] for _ in range(3)]
+    assert any(k != first["point"] for k in others)
+    policy.reset(4)
+    again = policy.decide(obs).action
+    assert first["point"] == again["point"]
+    np.testing.assert_array_equal(first["motion"], again["motion"])
