@@ -70,3 +70,42 @@ def turn_over_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
     counts 0 whatever face the object rests on; a tip onto a neighbouring face of a cube is 90."""
     up_a, up_b = np.asarray(R_a)[2, :], np.asarray(R_b)[2, :]
     return float(np.degrees(np.arccos(np.clip(up_a @ up_b, -1.0, 1.0))))
+
+
+def zyx_to_matrix(zyx: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles (z, y, x), as the paper's 6-D contact and motion: R = Rz(z) Ry(y) Rx(x)."""
+    z, y, x = zyx
+    return rpy_to_matrix(np.array([x, y, z]))
+
+
+def _wrap_near(angle: float, near: float) -> float:
+    """`angle` shifted by a multiple of 2 pi to lie within pi of `near` (joint continuity)."""
+    return float(near + (angle - near + np.pi) % (2 * np.pi) - np.pi)
+
+
+def gimbal_to_matrix(q: np.ndarray) -> np.ndarray:
+    """The gripper's serial roll-pitch-yaw joints (x, then the new y, then the new z): R = Rx(a) Ry(b) Rz(c)."""
+    a, b, c = q
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    Rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    return Rx @ Ry @ Rz
+
+
+def matrix_to_gimbal(R: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
+    """Joint angles (a, b, c) with Rx(a) Ry(b) Rz(c) = R; a and c unwrapped to lie within pi of
+    `near` (the previous waypoint's joints), so interpolating joint targets never spins the hand."""
+    R = np.asarray(R, float)
+    b = float(np.arcsin(np.clip(R[0, 2], -1.0, 1.0)))
+    if abs(np.cos(b)) < 1e-9:  # gimbal lock (hand z along world x): keep a, put the rest in c
+        a = 0.0 if near is None else float(near[0])
+        Ra = gimbal_to_matrix(np.array([a, b, 0.0]))
+        Rc = Ra.T @ R
+        c = float(np.arctan2(Rc[1, 0], Rc[0, 0]))
+    else:
+        a = float(np.arctan2(-R[1, 2], R[2, 2]))
+        c = float(np.arctan2(-R[0, 1], R[0, 0]))
+    if near is not None:
+        a, c = _wrap_near(a, float(near[0])), _wrap_near(c, float(near[2]))
+    return np.array([a, b, c])

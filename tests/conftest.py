@@ -17,8 +17,8 @@ CUBE_HALF = 0.03
 class TaskSim:
     """A task diagram in its world (simulator + saved initial context), reset to cube-at-pose, gripper-home."""
 
-    def __init__(self, scenario: Scenario | None = None):
-        self.task = MakeTaskDiagram(scenario or Scenario())
+    def __init__(self, scenario: Scenario | None = None, primitive=None):
+        self.task = MakeTaskDiagram(scenario or Scenario(), primitive=primitive)
         self.world = DrakeTaskWorld(self.task)
         self.simulator = self.world.simulator
         self.root = self.world.root

@@ -70,9 +70,13 @@ def run_primitive(world: World, command: PrimitiveCommand, max_iterations: int =
         ex.hold(world.executor_context(), world.gripper_pose())
     world.command(command)
     world.advance_to(t_start + period * 1.0001)  # the executor latches the command
-    phase = ex.phase(world.executor_context())
+    ctx = world.executor_context()
+    phase = ex.phase(ctx)
+    status = ex.status(ctx)
     if command.delta and phase == Phase.PUSH:  # a delta motion has no pre-contact to answer
         return _drive(world, max_iterations, t_start)
+    if phase == Phase.IDLE and status.command_id == int(command.command_id) and not status.executed:
+        return PrimitiveOutcome(False, "primitive precondition not met", world.time - t_start)
     if phase != Phase.PRECONTACT_REQUEST:
         raise RuntimeError(f"executor did not take command {command.command_id} (phase {phase.name})")
     return drive_until_idle(world, max_iterations, t_start=t_start)

@@ -1,10 +1,12 @@
-"""The contact-then-push primitive (paper, Appendix A.5) as a Drake state machine.
+"""The primitive executor (paper, Appendix A.5) as a Drake state machine.
 
-Given a contact point and outward normal on the object cloud and motion parameters a in [-1,1]^3:
-pre-contact pose 2 cm out along the normal -> approach the contact -> a * 2 cm, three times ->
-retreat -> home -> settle -> idle. The executor only writes the gripper's desired state; the
-pre-contact and home moves are "teleports" that a driver performs (a simulator sets the plant
-state, hardware would plan a free-space move) while the executor waits in a `*_REQUEST` phase.
+Given a command (a primitive of the library, a contact point and outward normal on the object
+cloud, and the primitive's parameters in [-1,1]^d) the primitive (control/primitives.py) plans a
+pre-contact pose and timed pose segments; for HACMan's push: pre-contact 2 cm out along the normal
+-> approach the contact -> a * 2 cm, three times -> retreat. The executor runs the plan, then goes
+home -> settle -> idle. It only writes the gripper's desired state; the pre-contact and home moves
+are "teleports" that a driver performs (a simulator sets the plant state, hardware would plan a
+free-space move) while the executor waits in a `*_REQUEST` phase.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ class Phase(enum.IntEnum):
     IDLE = 0
     PRECONTACT_REQUEST = 1  # waiting for the driver to place the gripper at the pre-contact pose
     APPROACH = 2
-    PUSH = 3
+    PUSH = 3  # the primitive's contact motion (push repeats, a poke's strike)
     RETREAT = 4
     HOME_REQUEST = 5  # waiting for the driver to put the gripper home
     SETTLE = 6
@@ -55,6 +57,16 @@ class PrimitiveConfig:
     # space (up to the home height, over, down), as a real arm must; no driver needed.
     precontact_mode: str = "teleport"
     transit_duration: float = 2.0
+    # The library (control/primitives.py) and the push's action-space options (paper App. C):
+    # contact "point" (orientation from the normal) | "6d" (ZYX Euler orientation at contact);
+    # motion "3d" (translation) | "6d" (plus a ZYX Euler delta rotation per action repeat).
+    primitives: tuple[str, ...] = ("push",)
+    contact: str = "point"
+    motion: str = "3d"
+    rotation_scale: float = 0.25  # rad per action repeat at |a| = 1 (6-D motion)
+    poke_distance: float = 0.03  # strike depth past the surface at strength 0
+    poke_duration: float = 0.05
+    poke_max_normal_z: float = 0.5  # poke only side faces
 
     @property
     def max_duration(self) -> float:
@@ -67,14 +79,15 @@ class PrimitiveCommand:
 
     `precontact_offset` > 0 replaces the config's for this command (Regress Contact Location
     approaches from the top at the object's size). `delta`: No Contact Location's action, the
-    pushes start where the gripper is held (contact_W/normal_W unused): no pre-contact, no retreat,
-    no home; the gripper stays at the end of its motion.
+    primitive's motion segments start where the gripper is held (contact_W/normal_W unused): no
+    pre-contact, no approach, no retreat, no home; the gripper stays at the end of its motion.
     """
 
     command_id: int
     contact_W: np.ndarray
     normal_W: np.ndarray
-    motion: np.ndarray
+    motion: np.ndarray  # the primitive's parameters (at least its param_dim; extra entries are ignored)
+    primitive: int = 0  # index into the executor's library
     precontact_offset: float = 0.0
     delta: bool = False
 
@@ -104,22 +117,29 @@ class ExecutorStatus:
 class _Plan:
     """Named view of the executor's `plan` discrete state (a flat vector, so contexts clone cheaply).
 
-    Segments interpolate 6-D poses (x y z roll pitch yaw) from `start` to `end` over [t0, t1].
+    The current segment interpolates 6-D poses (x y z roll pitch yaw) from `start` to `end` over
+    [t0, t1]; the primitive's segments wait in `table` (rows: phase, duration, start6, end6).
     """
 
-    SIZE = 30
+    HEADER = 35
+    ROW = 14
     _SLICES = {"start": slice(6, 12), "end": slice(12, 18), "contact": slice(18, 21), "normal": slice(21, 24),
-               "motion": slice(24, 27)}
-    _SCALARS = {"t0": 1, "t1": 2, "command_id": 3, "executed": 4, "pushes": 5, "leg": 27, "offset": 28, "delta": 29}
+               "precontact": slice(27, 33)}
+    _SCALARS = {"t0": 1, "t1": 2, "command_id": 3, "executed": 4, "segment": 5, "primitive": 24, "segments": 25,
+                "leg": 26, "offset": 33, "delta": 34}
 
     def __init__(self, vector: np.ndarray):
         object.__setattr__(self, "v", vector)
 
     @classmethod
-    def initial(cls, home: np.ndarray) -> np.ndarray:
-        plan = cls(np.zeros(cls.SIZE))
+    def size(cls, max_segments: int) -> int:
+        return cls.HEADER + cls.ROW * max_segments
+
+    @classmethod
+    def initial(cls, home: np.ndarray, max_segments: int = 5) -> np.ndarray:
+        plan = cls(np.zeros(cls.size(max_segments)))
         plan.command_id = -1
-        plan.start = plan.end = home
+        plan.start = plan.end = plan.precontact = home
         return plan.v
 
     @property
@@ -129,6 +149,21 @@ class _Plan:
     @phase.setter
     def phase(self, value: Phase) -> None:
         self.v[0] = int(value)
+
+    def row(self, k: int) -> np.ndarray:
+        return self.v[self.HEADER + self.ROW * k: self.HEADER + self.ROW * (k + 1)]
+
+    def store(self, plan) -> None:
+        """Write a PrimitivePlan's pre-contact pose and segments (it must fit the table)."""
+        rows = (len(self.v) - self.HEADER) // self.ROW
+        if len(plan.segments) > rows:
+            raise ValueError(f"plan has {len(plan.segments)} segments; the executor holds {rows}")
+        self.precontact = plan.precontact
+        self.segments = len(plan.segments)
+        self.segment = 0
+        for k, seg in enumerate(plan.segments):
+            r = self.row(k)
+            r[0], r[1], r[2:8], r[8:14] = int(seg.phase), seg.duration, seg.start, seg.end
 
     def __getattr__(self, name: str):
         if name in _Plan._SLICES:
@@ -157,16 +192,21 @@ class PrimitiveExecutor(LeafSystem):
     and `status` (ExecutorStatus as a 5-vector: phase, idle, executed, command_id, phase_end_time).
 
     `desired_state` is a state output port, so the controller reads it without calling Python;
-    Python runs only in the periodic update (every `update_period`).
+    Python runs only in the periodic update (every `update_period`). The primitives it can run are
+    `library` (default: config.primitives, from control/primitives.py); a command names one by index.
     """
 
-    def __init__(self, config: PrimitiveConfig, home: np.ndarray):
+    def __init__(self, config: PrimitiveConfig, home: np.ndarray, library=None):
         super().__init__()
+        from hacman_drake.control.primitives import make_library
+
         self._config = config
         self._home = np.asarray(home, float)
+        self._library = list(library) if library is not None else make_library(config)
+        max_segments = max(p.max_segments for p in self._library)
         self._command_port = self.DeclareAbstractInputPort("command", AbstractValue.Make(None))
         self._desired = self.DeclareDiscreteState(np.r_[self._home, np.zeros(6)])
-        self._plan = self.DeclareDiscreteState(_Plan.initial(self._home))
+        self._plan = self.DeclareDiscreteState(_Plan.initial(self._home, max_segments))
         self._desired_port = self.DeclareStateOutputPort("desired_state", self._desired)
         self._status_port = self.DeclareVectorOutputPort("status", BasicVector(ExecutorStatus.SIZE), self._calc_status)
         self.DeclarePeriodicDiscreteUpdateEvent(config.update_period, 0.0, self._update)
@@ -174,6 +214,11 @@ class PrimitiveExecutor(LeafSystem):
     @property
     def config(self) -> PrimitiveConfig:
         return self._config
+
+    @property
+    def library(self) -> list:
+        """The primitives (control/primitives.Primitive), in command-index order."""
+        return list(self._library)
 
     @property
     def home(self) -> np.ndarray:
@@ -195,7 +240,8 @@ class PrimitiveExecutor(LeafSystem):
         return _Plan(context.get_mutable_discrete_state(self._plan).get_mutable_value())
 
     def precontact_pose(self, context: Context) -> np.ndarray:
-        return self._precontact_pose(self._plan_view(context))
+        """The latched command's pre-contact pose (the driver teleports there and checks collisions)."""
+        return self._plan_view(context).precontact.copy()
 
     def status(self, context: Context) -> ExecutorStatus:
         return ExecutorStatus.from_vector(self._status_port.Eval(context))
@@ -226,8 +272,8 @@ class PrimitiveExecutor(LeafSystem):
             self._hold(context, self._home)
             return
         plan.executed = 1.0
-        self._hold(context, self._precontact_pose(plan))
-        self._approach(plan, t)
+        self._hold(context, plan.precontact)
+        self._next_segment(plan, t)
 
     def acknowledge_home(self, context: Context) -> None:
         plan = self._mutable_plan(context)
@@ -250,20 +296,6 @@ class PrimitiveExecutor(LeafSystem):
     def _hold(self, context: Context, pose6: np.ndarray) -> None:
         context.get_mutable_discrete_state(self._desired).SetFromVector(np.r_[pose6, np.zeros(6)])
 
-    def _tool_rpy(self, plan: _Plan) -> np.ndarray:
-        n = plan.normal
-        yaw = float(np.arctan2(n[1], n[0])) if self._config.align_yaw and np.hypot(n[0], n[1]) > 0.3 else 0.0
-        return np.array([0.0, 0.0, yaw])
-
-    def _at(self, plan: _Plan, p: np.ndarray) -> np.ndarray:
-        """Pose at position p with the primitive's tool orientation."""
-        return np.r_[p, self._tool_rpy(plan)]
-
-    def _precontact_pose(self, plan: _Plan) -> np.ndarray:
-        """`precontact_offset` (the command's, if it gave one) out along the contact normal, in the tool orientation."""
-        offset = plan.offset if plan.offset > 0 else self._config.precontact_offset
-        return self._at(plan, plan.contact + offset * plan.normal)
-
     @staticmethod
     def _enter(plan: _Plan, phase: Phase, t: float, duration: float) -> None:
         plan.phase = phase
@@ -275,9 +307,15 @@ class PrimitiveExecutor(LeafSystem):
         plan.start = start6
         plan.end = end6
 
-    def _approach(self, plan: _Plan, t: float) -> None:
-        self._segment(plan, Phase.APPROACH, t, self._config.approach_duration, self._precontact_pose(plan),
-                      self._at(plan, plan.contact))
+    def _next_segment(self, plan: _Plan, t: float) -> bool:
+        """Start the plan's next segment; False when none is left."""
+        k = int(plan.segment)
+        if k >= int(plan.segments):
+            return False
+        r = plan.row(k)
+        plan.segment = k + 1
+        self._segment(plan, Phase(int(r[0])), t, float(r[1]), r[2:8], r[8:14])
+        return True
 
     def _transit(self, plan: _Plan, phase: Phase, t: float, start6: np.ndarray, goal6: np.ndarray) -> None:
         """Leg 0: from start to above the goal at home height; leg 1 (in _advance): down to the goal."""
@@ -311,7 +349,7 @@ class PrimitiveExecutor(LeafSystem):
             desired[6:] = delta / duration if s < 1.0 else 0.0
 
     def _take_command(self, context: Context, plan: _Plan, discrete_state: DiscreteValues) -> None:
-        """IDLE: latch a command whose id is new."""
+        """IDLE: latch a command whose id is new; plan it with its primitive (skip it if invalid there)."""
         cmd = self._command_port.Eval(context)
         if cmd is None or int(cmd.command_id) == int(plan.command_id):
             return
@@ -319,52 +357,56 @@ class PrimitiveExecutor(LeafSystem):
         plan.contact = cmd.contact_W
         n = np.asarray(cmd.normal_W, float)
         plan.normal = n / max(np.linalg.norm(n), 1e-9)
-        plan.motion = np.clip(cmd.motion, -1.0, 1.0)
+        k = int(getattr(cmd, "primitive", 0))
+        if not 0 <= k < len(self._library):
+            raise ValueError(f"command {cmd.command_id} names primitive {k}; the library has {len(self._library)}")
+        primitive = self._library[k]
+        params = np.clip(np.asarray(cmd.motion, float).reshape(-1), -1.0, 1.0)
+        if len(params) < primitive.param_dim:
+            raise ValueError(f"{primitive.name} needs {primitive.param_dim} parameters, command "
+                             f"{cmd.command_id} has {len(params)}")
+        plan.primitive = k
         plan.executed = 0.0
-        plan.pushes = 0
         plan.offset = float(getattr(cmd, "precontact_offset", 0.0) or 0.0)
         plan.delta = float(bool(getattr(cmd, "delta", False)))
         t = context.get_time()
-        if plan.delta > 0.5:  # from the held pose, straight into the pushes
+        if plan.delta > 0.5:  # from the held pose, straight into the primitive's motion
             held = discrete_state.get_mutable_vector(self._desired).get_value()[:6].copy()
             plan.contact = held[:3]
             plan.normal = np.array([0.0, 0.0, 1.0])
+            full = primitive.plan(plan.contact.copy(), plan.normal.copy(), params[:primitive.param_dim])
+            plan.store(dc.replace(full, segments=tuple(s for s in full.segments if s.phase == Phase.PUSH)))
             plan.executed = 1.0
-            self._advance(plan, Phase.APPROACH, t)
-        elif self._config.precontact_mode == "move":
+            self._next_segment(plan, t)
+            return
+        if not primitive.is_valid(plan.contact[None], plan.normal[None])[0]:
+            self._enter(plan, Phase.IDLE, t, 0.0)  # precondition fails: skipped, as a colliding pre-contact
+            return
+        if plan.offset > 0:  # the command's pre-contact distance replaces the config's
+            primitive = type(primitive)(dc.replace(primitive.config, precontact_offset=plan.offset))
+        plan.store(primitive.plan(plan.contact.copy(), plan.normal.copy(), params[:primitive.param_dim]))
+        if self._config.precontact_mode == "move":
             plan.executed = 1.0
             desired = discrete_state.get_mutable_vector(self._desired).get_value()
-            self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), self._precontact_pose(plan))
+            self._transit(plan, Phase.TRANSIT_IN, t, desired[:6].copy(), plan.precontact.copy())
         else:
             self._enter(plan, Phase.PRECONTACT_REQUEST, t, 0.0)
 
     def _advance(self, plan: _Plan, phase: Phase, t: float) -> None:
         cfg = self._config
-        delta = cfg.action_scale * plan.motion
         if phase in (Phase.TRANSIT_IN, Phase.TRANSIT_OUT) and plan.leg == 0:
             plan.leg = 1
             goal = plan.end.copy()
-            end6 = self._precontact_pose(plan) if phase == Phase.TRANSIT_IN else self._home
+            end6 = plan.precontact.copy() if phase == Phase.TRANSIT_IN else self._home
             self._segment(plan, phase, t, 0.5 * cfg.transit_duration, goal, end6)
-        elif phase == Phase.TRANSIT_IN:
-            self._approach(plan, t)
         elif phase == Phase.TRANSIT_OUT:
             self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
-        elif phase == Phase.APPROACH or (phase == Phase.PUSH and plan.pushes < cfg.action_repeat):
-            k = int(plan.pushes)
-            start = plan.contact + k * delta
-            plan.pushes = k + 1
-            self._segment(plan, Phase.PUSH, t, cfg.push_duration, self._at(plan, start), self._at(plan, start + delta))
-        elif phase == Phase.PUSH and plan.delta > 0.5:  # delta mode: stay where the motion ended
-            self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
-        elif phase == Phase.PUSH:
-            end = plan.end
-            up = end[:3] + cfg.retreat_distance * (0.5 * plan.normal + np.array([0.0, 0.0, 1.0]))
-            self._segment(plan, Phase.RETREAT, t, cfg.retreat_duration, end, self._at(plan, up))
-        elif phase == Phase.RETREAT:
-            if cfg.precontact_mode == "move":
+        elif phase == Phase.SETTLE:
+            self._enter(plan, Phase.IDLE, t, 0.0)
+        elif not self._next_segment(plan, t):  # the plan is done (TRANSIT_IN continues with segment 0)
+            if plan.delta > 0.5:  # delta mode: stay where the motion ended
+                self._enter(plan, Phase.SETTLE, t, cfg.settle_duration)
+            elif cfg.precontact_mode == "move":
                 self._transit(plan, Phase.TRANSIT_OUT, t, plan.end.copy(), self._home)
             else:
                 self._enter(plan, Phase.HOME_REQUEST, t, 0.0)
-        elif phase == Phase.SETTLE:
-            self._enter(plan, Phase.IDLE, t, 0.0)

@@ -49,6 +49,7 @@ def MakeTaskDiagram(
     hardware: bool = False,
     lcm=None,
     goal_source: str | None = None,
+    library=None,
 ) -> TaskDiagram:
     """Ports: input `primitive.command`; outputs `observation`, `executor.status`,
     `gripper.state`, and in simulation the station's `cheat.*` ports passed through.
@@ -62,6 +63,8 @@ def MakeTaskDiagram(
     of it is the same code; only what the hardware cannot give changes: the object is segmented
     by the bin crop instead of labels, goal flow comes from registration, and the executor must
     move to pre-contact itself (`precontact_mode="move"`).
+
+    `library` (control/primitives.Primitive instances) replaces the primitives the config names.
     """
     perception = perception or PerceptionConfig()
     primitive = primitive or PrimitiveConfig()
@@ -83,7 +86,7 @@ def MakeTaskDiagram(
             builder.Connect(station.diagram.GetOutputPort(name), observer.GetInputPort(name))
             if port != "X_WC":
                 images.append(name)
-    executor = builder.AddNamedSystem("executor", PrimitiveExecutor(primitive, scenario.gripper_home))
+    executor = builder.AddNamedSystem("executor", PrimitiveExecutor(primitive, scenario.gripper_home, library))
     builder.Connect(executor.get_desired_state_output_port(), station.diagram.GetInputPort("gripper.desired_state"))
     policy_system = goal_flow = None
     if policy is None:

@@ -168,8 +168,6 @@ def test_precontact_in_collision_is_skipped_in_the_twin(engines):
 def test_both_engines_skip_the_same_precontact_poses(engines):
     """The skip rule is equally strict: the same pre-contact poses collide in both engines (the
     bottom rows of a face, where the palm meets the cube's top edge, the top face and the floor)."""
-    from hacman_drake.control.primitive import _Plan
-
     X = _pose((0.02, -0.01, CUBE_HALF), (0.0, 0.0, 0.3))
     for b in engines.values():
         b.reset(X, 0)
@@ -182,9 +180,8 @@ def test_both_engines_skip_the_same_precontact_poses(engines):
         p_O[axis] = sign * CUBE_HALF
         n_O = np.zeros(3)
         n_O[axis] = sign
-        plan = _Plan(_Plan.initial(ex.home))
-        plan.contact, plan.normal = X[:3, :3] @ p_O + X[:3, 3], X[:3, :3] @ n_O
-        pose = ex._precontact_pose(plan)
+        push = ex.library[0]
+        pose = push.plan(X[:3, :3] @ p_O + X[:3, 3], X[:3, :3] @ n_O, np.zeros(push.param_dim)).precontact
         for name, b in engines.items():
             b.world.set_gripper(pose)
             verdicts[name].append(b.world.gripper_collides())
