@@ -19,10 +19,8 @@ import dataclasses as dc
 import numpy as np
 
 from hacman_drake.control.primitive import Phase, PrimitiveConfig
+from hacman_drake.envs.spaces import CONTACT_MODES, MOTION_MODES, param_dim
 from hacman_drake.poses import gimbal_to_matrix, matrix_to_gimbal, zyx_to_matrix
-
-CONTACT_MODES = ("point", "6d")
-MOTION_MODES = ("3d", "6d")
 
 
 @dc.dataclass(frozen=True)
@@ -94,7 +92,7 @@ class PushPrimitive(Primitive):
 
     @property
     def param_dim(self) -> int:
-        return 3 + 3 * (self.config.motion == "6d") + 3 * (self.config.contact == "6d")
+        return param_dim(self.name, self.config.contact, self.config.motion)
 
     @property
     def max_segments(self) -> int:
@@ -143,7 +141,7 @@ class PokePrimitive(Primitive):
 
     @property
     def param_dim(self) -> int:
-        return 1
+        return param_dim(self.name)
 
     @property
     def max_segments(self) -> int:
@@ -179,8 +177,3 @@ def make_library(config: PrimitiveConfig) -> list[Primitive]:
     if not names or unknown or len(set(names)) != len(names):
         raise ValueError(f"primitives must be distinct names from {sorted(PRIMITIVES)}, got {names}")
     return [PRIMITIVES[n](config) for n in names]
-
-
-def param_width(config: PrimitiveConfig) -> int:
-    """Width of the action's parameter vector: the widest primitive's (each reads its first param_dim)."""
-    return max(p.param_dim for p in make_library(config))

@@ -1,15 +1,19 @@
 """The baselines' action modes and state observation (paper App. B), for every env.
 
-  point    HACMan: {"point": object point index, "motion": [-1,1]^3} (envs/spaces.py)
-  regress  Regress Contact Location: {"location": [-1,1]^3, "motion": [-1,1]^3}; the location is
+  point    HACMan: {"point": object point index, "motion": [-1,1]^D (+ "primitive")} (envs/spaces.py:
+           D and the primitive follow the action layout, spaces.ActionLayout: App. C options, poke)
+  regress  Regress Contact Location: {"location": [-1,1]^3, "motion": [-1,1]^D}; the location is
            scaled into the object's bounding box (0 = its centre, +-1 = its faces along each axis)
            and approached from the top, from a height of the box's longest side
-  delta    No Contact Location: {"motion": [-1,1]^3}, the gripper pushes from where it is; it starts
+  delta    No Contact Location: {"motion": [-1,1]^D}, the gripper pushes from where it is; it starts
            each episode above the object (the box's longest side above its centre) and the reward
            adds -lambda_dist (d_min - 5 cm) when the gripper is farther than 5 cm from the object
 
 The bounding box is the axis-aligned box of the observed object points in the world frame (what
 a real setup sees too). Written once here; the Drake env, its MuJoCo twin and the toy call it.
+The baselines take the push's App. C options too (D = 6 with motion="6d": the paper's "6D motion
+for Regress Contact Location"; regress also takes contact="6d"); they have no point to offset and
+one primitive.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from hacman_drake.envs.spaces import InvalidActionError, validate_action
+from hacman_drake.envs.spaces import ActionLayout, InvalidActionError, object_half_extent, validate_action, validate_primitive
 
 ACTION_MODES = ("point", "regress", "delta")
 EE_DISTANCE_FREE = 0.05  # the paper's 5 cm within which the distance term is zero
@@ -29,35 +33,49 @@ def check_action_mode(mode: str) -> None:
         raise ValueError(f"unknown action_mode {mode!r}; choose one of {ACTION_MODES}")
 
 
-def mode_action_space(mode: str, point_space: gym.spaces.Dict) -> gym.spaces.Dict:
-    """The env's action space for `mode` (`point_space` is HACMan's)."""
+def check_layout(mode: str, layout: ActionLayout) -> None:
+    """The App. C options a baseline's action mode can take (ValueError otherwise)."""
+    if mode == "point":
+        return
+    if layout.primitives != ("push",) or layout.contact_offset:
+        raise ValueError(f"action_mode={mode} pushes without a chosen point: it takes one primitive (push) and no "
+                         "contact_offset")
+    if mode == "delta" and layout.contact != "point":
+        raise ValueError("action_mode=delta has no contact to orient: contact=6d needs action_mode point or regress")
+
+
+def mode_action_space(mode: str, point_space: gym.spaces.Dict, layout: ActionLayout | None = None) -> gym.spaces.Dict:
+    """The env's action space for `mode` (`point_space` is HACMan's; a baseline's motion is the push's
+    parameters of `layout`)."""
+    layout = layout or ActionLayout()
     box = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    motion = gym.spaces.Box(-1.0, 1.0, (layout.param_dims[0],), np.float32)
     if mode == "regress":
-        return gym.spaces.Dict({"location": box, "motion": box})
+        return gym.spaces.Dict({"location": box, "motion": motion})
     if mode == "delta":
-        return gym.spaces.Dict({"motion": box})
+        return gym.spaces.Dict({"motion": motion})
     return point_space
 
 
-def _unit_vector(action: dict, key: str) -> np.ndarray:
+def _unit_vector(action: dict, key: str, width: int = 3) -> np.ndarray:
     if not isinstance(action, dict) or key not in action:
         raise InvalidActionError(f"action must be a dict with {key!r}, got {action!r}")
     raw = np.asarray(action[key])
     if raw.dtype.kind not in "iuf":
         raise InvalidActionError(f"action[{key!r}] must be real numbers, got {action[key]!r}")
     v = raw.astype(np.float64).reshape(-1)
-    if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(np.abs(v) > 1.0 + 1e-6):
-        raise InvalidActionError(f"action[{key!r}] must be 3 finite numbers in [-1, 1], got {v}")
+    if v.shape != (width,) or not np.all(np.isfinite(v)) or np.any(np.abs(v) > 1.0 + 1e-6):
+        raise InvalidActionError(f"action[{key!r}] must be {width} finite numbers in [-1, 1], got {v}")
     return np.clip(v, -1.0, 1.0)
 
 
-def validate_regress(action: dict) -> tuple[np.ndarray, np.ndarray]:
+def validate_regress(action: dict, width: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """(location, motion) of a regress action, or InvalidActionError."""
-    return _unit_vector(action, "location"), _unit_vector(action, "motion")
+    return _unit_vector(action, "location"), _unit_vector(action, "motion", width)
 
 
-def validate_delta(action: dict) -> np.ndarray:
-    return _unit_vector(action, "motion")
+def validate_delta(action: dict, width: int = 3) -> np.ndarray:
+    return _unit_vector(action, "motion", width)
 
 
 def object_bbox(points_n3: np.ndarray, object_mask_n: np.ndarray, valid_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,20 +111,29 @@ def ee_distance_term(p_WE: np.ndarray, points_n3: np.ndarray, object_mask_n: np.
     return -weight * max(d_min - EE_DISTANCE_FREE, 0.0)
 
 
-def command_for(mode: str, action: dict, obs: dict, command_id: int):
+def command_for(mode: str, action: dict, obs: dict, command_id: int, layout: ActionLayout | None = None):
     """The executor's PrimitiveCommand of an action in `mode` on observation `obs` (InvalidActionError
-    if bad): what the env's step and the closed-loop policy system both send."""
+    if bad): what the env's step and the closed-loop policy system both send. In point mode: the
+    chosen point (+ its contact offset, scaled to the observed object's half-extent), its normal,
+    the primitive and its parameters."""
     from hacman_drake.control.primitive import PrimitiveCommand  # Drake: only where commands are made
 
+    layout = layout or ActionLayout()
     if mode == "regress":
-        location, motion = validate_regress(action)
+        location, motion = validate_regress(action, layout.param_dims[0])
         centre, half = object_bbox(obs["points"], obs["object_mask"], obs["valid"])
         contact, normal, offset = regress_contact(location, centre, half)
         return PrimitiveCommand(command_id, contact, normal, motion, precontact_offset=offset)
     if mode == "delta":
-        return PrimitiveCommand(command_id, np.zeros(3), np.array([0.0, 0.0, 1.0]), validate_delta(action), delta=True)
-    idx, motion = validate_action(action, obs)
-    return PrimitiveCommand(command_id, obs["points"][idx].astype(float), obs["normals"][idx].astype(float), motion)
+        return PrimitiveCommand(command_id, np.zeros(3), np.array([0.0, 0.0, 1.0]),
+                                validate_delta(action, layout.param_dims[0]), delta=True)
+    idx, motion = validate_action(action, obs, layout)
+    k = validate_primitive(action, layout)
+    params, offset = layout.split(motion, k)
+    contact = np.asarray(obs["points"][idx]).astype(float)
+    if layout.contact_offset:
+        contact = contact + offset * object_half_extent(obs)
+    return PrimitiveCommand(command_id, contact, np.asarray(obs["normals"][idx]).astype(float), params, primitive=k)
 
 
 def pose7(X: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.backend import WorldBackend
-from hacman_drake.envs.spaces import OBS_KEYS, action_space, check_can_step, observation_space
+from hacman_drake.envs.spaces import OBS_KEYS, ActionLayout, action_space, check_can_step, observation_space
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
 from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig
@@ -81,6 +81,19 @@ class PoseAlignmentConfig:
     ee_distance_weight: float = 0.0
     # Add obs["state"]: object pose, goal pose (+ gripper pose in "delta" mode), 7 numbers each
     state_obs: bool = False
+    # Action-space options (paper App. C) and the primitive library; they combine, and they set
+    # the executor's (`primitive`) fields of the same names. contact: "point" | "6d" (gripper
+    # orientation at contact as ZYX Euler); motion: "3d" | "6d" (a delta rotation per action
+    # repeat); contact_offset: a per-point offset in [-1, 1]^3 times the object's half-extent.
+    contact: str = "point"
+    motion: str = "3d"
+    contact_offset: bool = False
+    primitives: tuple[str, ...] = ("push",)
+
+    @property
+    def layout(self) -> ActionLayout:
+        """What the action's `motion` vector holds (envs/spaces.py)."""
+        return ActionLayout(tuple(self.primitives), self.contact, self.motion, self.contact_offset)
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -96,6 +109,9 @@ class PoseAlignmentConfig:
             raise ValueError("action_mode=delta places the gripper above the object at reset (a simulator "
                              "teleport); it needs primitive.precontact_mode=teleport")
         check_env_config(self)  # finite, non-negative, ordered values; raises ConfigError naming the key
+        self.primitives = self.layout.primitives  # checks the options (a list from YAML becomes a tuple)
+        modes.check_layout(self.action_mode, self.layout)
+        self.primitive = dc.replace(self.primitive, primitives=self.primitives, contact=self.contact, motion=self.motion)
 
 
 class PoseAlignmentEnv(gym.Env):
@@ -122,8 +138,10 @@ class PoseAlignmentEnv(gym.Env):
         if self.config.state_obs:
             self.observation_space["state"] = modes.state_space(self.config.action_mode)
         # Object points fill the first num_object_points slots (perception's layout).
+        self.layout = self.config.layout
         self.action_space = modes.mode_action_space(self.config.action_mode,
-                                                    action_space(n, self.config.perception.num_object_points))
+                                                    action_space(n, self.config.perception.num_object_points, self.layout),
+                                                    self.layout)
         self.backend: WorldBackend = _make_backend(self.config, self.scenario, meshcat)
         self._spec = None
         self._scale = 1.0
@@ -211,7 +229,7 @@ class PoseAlignmentEnv(gym.Env):
 
     def _command(self, action: dict) -> PrimitiveCommand:
         """The executor command of an action in this env's action mode (InvalidActionError if bad)."""
-        return modes.command_for(self.config.action_mode, action, self._obs, self._command_id)
+        return modes.command_for(self.config.action_mode, action, self._obs, self._command_id, self.layout)
 
     def _public(self, obs: dict) -> dict[str, np.ndarray]:
         """What the env hands out: the contract's arrays (+ "state" with state_obs)."""
