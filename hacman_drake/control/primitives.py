@@ -19,7 +19,7 @@ import dataclasses as dc
 import numpy as np
 
 from hacman_drake.control.primitive import Phase, PrimitiveConfig
-from hacman_drake.envs.spaces import CONTACT_MODES, MOTION_MODES, param_dim
+from hacman_drake.envs.spaces import CONTACT_MODES, MOTION_MODES, ActionLayout, param_dim
 from hacman_drake.poses import gimbal_to_matrix, matrix_to_gimbal, zyx_to_matrix
 
 
@@ -177,3 +177,9 @@ def make_library(config: PrimitiveConfig) -> list[Primitive]:
     if not names or unknown or len(set(names)) != len(names):
         raise ValueError(f"primitives must be distinct names from {sorted(PRIMITIVES)}, got {names}")
     return [PRIMITIVES[n](config) for n in names]
+
+
+def configure(config: PrimitiveConfig, layout: ActionLayout) -> PrimitiveConfig:
+    """The executor config that runs actions of `layout` (its primitives and push options)."""
+    return dc.replace(config, primitives=layout.primitives, contact=layout.contact, motion=layout.motion)
+

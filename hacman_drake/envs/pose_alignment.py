@@ -21,6 +21,7 @@ from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.backend import WorldBackend
+from hacman_drake.control.primitives import configure
 from hacman_drake.envs.spaces import OBS_KEYS, ActionLayout, action_space, check_can_step, observation_space
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
 from hacman_drake.perception.observation import Observation
@@ -111,7 +112,7 @@ class PoseAlignmentConfig:
         check_env_config(self)  # finite, non-negative, ordered values; raises ConfigError naming the key
         self.primitives = self.layout.primitives  # checks the options (a list from YAML becomes a tuple)
         modes.check_layout(self.action_mode, self.layout)
-        self.primitive = dc.replace(self.primitive, primitives=self.primitives, contact=self.contact, motion=self.motion)
+        self.primitive = configure(self.primitive, self.layout)
 
 
 class PoseAlignmentEnv(gym.Env):

@@ -38,9 +38,13 @@ def make_policy(agent, cfg: Config, seed: int = 0, meta: dict | None = None):
 
 
 def buffer_dims(cfg: Config) -> dict[str, int]:
-    """ReplayBuffer(state_dim=, action_dim=) for the config's method (HACMan: 0, 3)."""
+    """ReplayBuffer(state_dim=, action_dim=, num_primitives=) for the config's method (HACMan: 0, 3, 1;
+    wider with the App. C options, more primitives with a library: the action layout's)."""
     if not is_baseline(cfg):
-        return {}
+        layout = cfg.action.layout
+        if (layout.motion_dim, layout.num_primitives) == (3, 1):
+            return {}
+        return {"action_dim": layout.motion_dim, "num_primitives": layout.num_primitives}
     from hacman_drake.learning.continuous_td3 import action_dim, state_dim
 
     return {"state_dim": state_dim(cfg), "action_dim": action_dim(cfg)}

@@ -13,6 +13,8 @@ from typing import Any
 
 import yaml
 
+from hacman_drake.envs.spaces import ActionLayout
+
 FORMAT_VERSION = 1
 
 
@@ -119,12 +121,31 @@ class TrainConfig:
 
 
 @dataclass
+class ActionConfig:
+    """The action layout the actor and critic maps are sized for (envs/spaces.ActionLayout); the env
+    options of the same names (`--env-opt motion=6d`) set it, and it sets them (learning/train.py)."""
+
+    primitives: list[str] = field(default_factory=lambda: ["push"])  # one actor/critic head each
+    contact: str = "point"  # "point" | "6d": + 3 orientation parameters
+    motion: str = "3d"  # "3d" | "6d": + 3 delta-rotation parameters
+    contact_offset: bool = False  # + 3 offset parameters
+
+    @property
+    def layout(self) -> ActionLayout:
+        return ActionLayout(tuple(self.primitives), self.contact, self.motion, self.contact_offset)
+
+
+ACTION_KEYS = ("primitives", "contact", "motion", "contact_offset")
+
+
+@dataclass
 class Config:
     name: str = "paper"
     network: NetworkConfig = field(default_factory=NetworkConfig)
     obs: ObsConfig = field(default_factory=ObsConfig)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
+    action: ActionConfig = field(default_factory=ActionConfig)
     format_version: int = FORMAT_VERSION
 
     def validate(self) -> "Config":
@@ -156,6 +177,10 @@ class Config:
             raise ValueError("need 0<=gamma<=1, beta>0, 0<=epsilon<=1")
         if a.q_clamp[0] >= a.q_clamp[1]:
             raise ValueError(f"algo.q_clamp must be (low, high) with low < high, got {a.q_clamp}")
+        try:
+            self.action.layout
+        except (ValueError, TypeError) as err:
+            raise ValueError(f"action: {err}") from err
         self._validate_sizes()
         return self
 
@@ -273,7 +298,7 @@ def named_config(name: str) -> Config:
 
 
 _SECTIONS = {"BackboneConfig": BackboneConfig, "NetworkConfig": NetworkConfig, "ObsConfig": ObsConfig,
-             "AlgoConfig": AlgoConfig, "TrainConfig": TrainConfig}
+             "AlgoConfig": AlgoConfig, "TrainConfig": TrainConfig, "ActionConfig": ActionConfig}
 
 
 def _build(cls: type, data: dict[str, Any]) -> Any:
@@ -296,9 +321,10 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
 # a checkpoint written before a key existed may lack exactly these and nothing else.
 # absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained
-# absent contact_mode-related keys = HACMan's (points input, no distance term, targets with the actor)
+# absent contact_mode-related keys = HACMan's (points input, no distance term, targets with the actor);
+# absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features",
-                         "obs.input", "algo.ee_distance_weight", "algo.target_update_every"})
+                         "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "action"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 
@@ -382,3 +408,21 @@ def apply_overrides(cfg: Config, items: list[str]) -> Config:
             raise ValueError(f"unknown config key {path!r}")
         node[keys[-1]] = yaml.safe_load(raw)
     return config_from_dict(d)
+
+
+def sync_action(cfg: Config, env_overrides: dict[str, Any]) -> tuple[Config, dict[str, Any]]:
+    """One action layout for the env and the learner: env options (`--env-opt motion=6d`) set the
+    config's `action` section, and a non-default `action` section becomes env options, so a run's
+    recorded config and env options agree (and a resumed run rebuilds the same env)."""
+    d = config_to_dict(cfg)
+    for k in ACTION_KEYS:
+        if k in env_overrides:
+            v = env_overrides[k]
+            d["action"][k] = list(v) if k == "primitives" and isinstance(v, (list, tuple)) else v
+    cfg = config_from_dict(d)
+    env = dict(env_overrides)
+    default = ActionConfig()
+    for k in ACTION_KEYS:
+        if getattr(cfg.action, k) != getattr(default, k):
+            env[k] = getattr(cfg.action, k)
+    return cfg, env

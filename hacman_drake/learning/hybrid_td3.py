@@ -57,6 +57,7 @@ class Batch:
     motion_b3: torch.Tensor
     reward_b: torch.Tensor
     terminated_b: torch.Tensor
+    primitive_b: torch.Tensor | None = None  # long, the chosen primitive (libraries of more than one)
 
 
 def _grad_norm(params) -> float:
@@ -73,8 +74,10 @@ class HybridTD3:
         self.device = torch.device(device)
         torch.manual_seed(seed)
         width = GOAL_ENCODINGS[cfg.obs.goal_encoding]
-        self.actor = ActorMap(cfg.network, width).to(self.device)
-        self.critic = CriticMap(cfg.network, width).to(self.device)
+        layout = cfg.action.layout
+        self.num_primitives = layout.num_primitives
+        self.actor = ActorMap(cfg.network, width, layout).to(self.device)
+        self.critic = CriticMap(cfg.network, width, layout).to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.algo.lr)
@@ -86,10 +89,20 @@ class HybridTD3:
     # ------------------------------------------------------------------ acting
     @torch.no_grad()
     def point_values(self, obs: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
-        """(Q1 map (B,N), motion map (B,N,3)) of the online networks, for acting and logging."""
+        """(Q1 map (B,N[,P]), motion map (B,N[,P],D)) of the online networks, for acting and logging."""
         motion_bc3 = self.actor(obs.x_bnc, obs.plan)
         q1_bc = self.critic.q1_only(self.critic.features(obs.x_bnc, obs.plan), motion_bc3)
         return obs.to_full(q1_bc), obs.to_full(motion_bc3)
+
+    def _flat(self, q_bc: torch.Tensor, obs: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """Q over the location policy's choices and their candidate mask: points, or (point,
+        primitive) pairs flattened, invalid primitives masked out (B, C' * P)."""
+        if self.num_primitives == 1:
+            return q_bc, obs.candidates_bc
+        cand = obs.candidates_bcp
+        if cand is None:
+            raise ValueError("a multi-primitive learner needs observations with 'primitive_valid'")
+        return q_bc.flatten(1), cand.flatten(1)
 
     # ------------------------------------------------------------------ learning
     def update(self, batch: Batch) -> dict[str, float]:
@@ -99,12 +112,16 @@ class HybridTD3:
             m_next = self.actor_target(nxt.x_bnc, nxt.plan)
             noise = (torch.randn(m_next.shape, generator=self.gen, device=self.device) * a.target_noise)
             m_next = (m_next + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
+            if self.num_primitives > 1:
+                m_next = m_next * self.actor.used_pd  # entries a primitive does not read stay 0
             q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
-            y_b = hybrid_target(q1n, q2n, nxt.candidates_bc, batch.reward_b, batch.terminated_b,
+            q1n, cand_next = self._flat(q1n, nxt)
+            q2n, _ = self._flat(q2n, nxt)
+            y_b = hybrid_target(q1n, q2n, cand_next, batch.reward_b, batch.terminated_b,
                                 a.gamma, a.beta, a.q_clamp, a.location_policy)
         # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone
         f_bc = self.critic.features(batch.obs.x_bnc, batch.obs.plan, batch.point_b.view(-1, 1))[:, 0]
-        q1_b, q2_b = self.critic.q(f_bc, batch.motion_b3)
+        q1_b, q2_b = self.critic.q_chosen(f_bc, batch.motion_b3, batch.primitive_b)
         critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -127,8 +144,8 @@ class HybridTD3:
         with torch.no_grad():  # critic features do not depend on the actor
             f_bnc = self.critic.features(obs.x_bnc, obs.plan)
         motion_bn3 = self.actor(obs.x_bnc, obs.plan)
-        q1_bn = self.critic.q1_only(f_bnc, motion_bn3)
-        loss = hybrid_actor_loss(q1_bn, obs.candidates_bc, a.beta, a.location_policy)
+        q1_bn, cand = self._flat(self.critic.q1_only(f_bnc, motion_bn3), obs)
+        loss = hybrid_actor_loss(q1_bn, cand, a.beta, a.location_policy)
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         gn = _grad_norm(self.actor.parameters())

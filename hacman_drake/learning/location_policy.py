@@ -55,6 +55,11 @@ class HybridPolicy:
         on how many decisions came before (the cross-check runs each seed in two engines)."""
         self._rng = np.random.default_rng(seed)
 
+    @property
+    def layout(self):
+        """The action layout its actions follow (envs/spaces.ActionLayout)."""
+        return self.agent.cfg.action.layout
+
     @classmethod
     def from_config(cls, agent: HybridTD3, cfg, seed: int = 0, meta: dict | None = None) -> "HybridPolicy":
         return cls(agent, cfg.network, cfg.algo, cfg.obs, seed=seed, cfg=cfg, meta=meta)
@@ -72,10 +77,14 @@ class HybridPolicy:
         """
         batch = stack(obs_list)
         cand = (batch["valid"] > 0.5) & (batch["object_mask"] > 0.5)
-        b = len(obs_list)
+        b, n = cand.shape
+        layout = self.agent.cfg.action.layout
+        prims, width = layout.num_primitives, layout.motion_dim
+        if prims > 1:  # choices are (point, primitive) pairs where the primitive's precondition holds
+            cand = cand[:, :, None] & (batch["primitive_valid"] > 0.5)
         if mode == "random":
             q = np.zeros(cand.shape, np.float32)
-            motion = rng.uniform(-1.0, 1.0, size=(b, cand.shape[1], 3)).astype(np.float32)
+            motion = rng.uniform(-1.0, 1.0, size=(*cand.shape, width)).astype(np.float32)
             loc_mode = "uniform"
         else:
             obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
@@ -84,13 +93,23 @@ class HybridPolicy:
             loc_mode = "greedy" if mode == "greedy" else "explore"
             if self.algo.location_policy == "random":
                 loc_mode = "uniform"
-        pts = choose_points(q, cand, loc_mode, self.algo.beta, self.algo.epsilon, rng)
-        m_b3 = motion[np.arange(b), pts]
+        choice = choose_points(q.reshape(b, -1), cand.reshape(b, -1), loc_mode, self.algo.beta, self.algo.epsilon, rng)
+        pts, prim = (choice // prims, choice % prims) if prims > 1 else (choice, np.zeros(b, np.int64))
+        rows = np.arange(b)
+        m_b3 = motion[rows, pts, prim] if prims > 1 else motion[rows, pts]
         if mode == "explore" and self.algo.exploration_noise > 0:
             m_b3 = m_b3 + rng.normal(0.0, self.algo.exploration_noise, size=m_b3.shape)
         m_b3 = np.clip(m_b3, -1.0, 1.0).astype(np.float32)
+        if prims > 1:  # entries the chosen primitive does not read stay 0 (the critic sees them)
+            m_b3 = m_b3 * np.stack([layout.used(k) for k in prim]).astype(np.float32)
         actions = [{"point": int(obs_list[i]["index"][pts[i]]), "motion": m_b3[i]} for i in range(b)]
-        return actions, {"learner_point": pts, "q": q[np.arange(b), pts], "q_map": q, "motion_map": motion}
+        extra = {"learner_point": pts, "q": q[rows, pts, prim] if prims > 1 else q[rows, pts], "q_map": q,
+                 "motion_map": motion}
+        if prims > 1:
+            for i in range(b):
+                actions[i]["primitive"] = int(prim[i])
+            extra["primitive"] = prim
+        return actions, extra
 
     def decide(self, obs: dict[str, np.ndarray]) -> Decision:
         """Greedy, as at evaluation: argmax of the critic map over valid object points, with the
@@ -102,8 +121,13 @@ class HybridPolicy:
         (action,), extra = self.act([lobs], "greedy", self._rng)
         k = int(extra["learner_point"][0])
         kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
+        q_k, motion_k = extra["q_map"][0, :kept], extra["motion_map"][0, :kept]
+        if q_k.ndim == 2:  # several primitives: show each point's best valid primitive
+            q_k = np.where(lobs["primitive_valid"][:kept] > 0.5, q_k, -np.inf)
+            best = q_k.argmax(1)
+            q_k, motion_k = q_k[np.arange(kept), best], motion_k[np.arange(kept), best]
         critic_map = CriticMap(
             points_k3=obs["points"][lobs["index"][:kept]], object_mask_k=lobs["object_mask"][:kept],
-            q_k=extra["q_map"][0, :kept], motion_k3=extra["motion_map"][0, :kept],
+            q_k=q_k, motion_k3=motion_k,
             chosen=k, chosen_env_index=int(action["point"]), observation=obs)
         return Decision(action, critic_map)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
+from hacman_drake.envs.spaces import ActionLayout
 from hacman_drake.learning.configs import NetworkConfig
 from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_plan, mlp
 
@@ -75,37 +77,69 @@ def goal_transform_b7(points_bn3: torch.Tensor, flow_bn3: torch.Tensor, obj_bn: 
     return torch.cat([d_b3 / scale_b.view(-1, 1), matrix_to_quaternion(R)], -1)
 
 
-class ActorMap(nn.Module):
-    """Per-point motion parameters in [-1, 1]^3 (or one vector for all points: "No Actor Map")."""
+def _used_pd(layout: ActionLayout) -> torch.Tensor:
+    """(P, D) float mask of the motion entries each primitive reads (the rest are held at 0)."""
+    return torch.as_tensor(np.stack([layout.used(k) for k in range(layout.num_primitives)]), dtype=torch.float32)
 
-    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES):
+
+class ActorMap(nn.Module):
+    """Per-point motion parameters in [-1, 1]^D (or one vector for all points: "No Actor Map").
+
+    D is the action layout's motion width (3 for HACMan's push). With several primitives there is
+    one head per primitive and the output is (B, N, P, D), entries a primitive does not read at 0.
+    """
+
+    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES, layout: ActionLayout | None = None):
         super().__init__()
+        layout = layout or ActionLayout()
         self.backbone = PointNet2Seg(in_features, cfg.backbone)
         self.per_point = cfg.actor_map
         self.query = cfg.point_features == "global_query"
         point_dim = self.backbone.global_dim + 3 if self.query else self.backbone.out_dim
         in_dim = point_dim if self.per_point else self.backbone.global_dim
-        self.head = mlp([in_dim] + cfg.actor_mlp + [3], last_act=False)
+        self.num_primitives, self.motion_dim = layout.num_primitives, layout.motion_dim
+        if self.num_primitives == 1:  # HACMan's single head (and its state-dict names)
+            self.head = mlp([in_dim] + cfg.actor_mlp + [self.motion_dim], last_act=False)
+        else:
+            self.heads = nn.ModuleList(mlp([in_dim] + cfg.actor_mlp + [self.motion_dim], last_act=False)
+                                       for _ in range(self.num_primitives))
+            self.register_buffer("used_pd", _used_pd(layout), persistent=False)
         self.precision = cfg.precision
+
+    def _out(self, h: torch.Tensor) -> torch.Tensor:
+        if self.num_primitives == 1:
+            return torch.tanh(self.head(h).float())
+        a = torch.stack([torch.tanh(head(h).float()) for head in self.heads], dim=-2)
+        return a * self.used_pd
 
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
         with autocast(x_bnc.device, self.precision):
             f_bnc, g_bc = (self.backbone.query_features if self.query else self.backbone)(x_bnc, plan)
             if self.per_point:
-                return torch.tanh(self.head(f_bnc).float())
-            return torch.tanh(self.head(g_bc).float()).unsqueeze(1).expand(-1, f_bnc.shape[1], -1)
+                return self._out(f_bnc)
+            a = self._out(g_bc).unsqueeze(1)
+            return a.expand(-1, f_bnc.shape[1], *a.shape[2:])
 
 
 class CriticMap(nn.Module):
-    """Per-point features f_i and twin heads Q_k(f_i, a_i), each an MLP over [f_i, a_i]."""
+    """Per-point features f_i and twin heads Q_k(f_i, a_i), each an MLP over [f_i, a_i].
 
-    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES):
+    With several primitives each has its own pair of heads: Q (B, N, P) from motions (B, N, P, D).
+    """
+
+    def __init__(self, cfg: NetworkConfig, in_features: int = IN_FEATURES, layout: ActionLayout | None = None):
         super().__init__()
+        layout = layout or ActionLayout()
         self.backbone = PointNet2Seg(in_features, cfg.backbone)
         self.query = cfg.point_features == "global_query"
-        d = (self.backbone.global_dim + 3 if self.query else self.backbone.out_dim) + 3
-        self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
-        self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+        d = (self.backbone.global_dim + 3 if self.query else self.backbone.out_dim) + layout.motion_dim
+        self.num_primitives = layout.num_primitives
+        if self.num_primitives == 1:
+            self.q1 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+            self.q2 = mlp([d] + cfg.critic_mlp + [1], last_act=False)
+        else:
+            self.q1s = nn.ModuleList(mlp([d] + cfg.critic_mlp + [1], last_act=False) for _ in range(self.num_primitives))
+            self.q2s = nn.ModuleList(mlp([d] + cfg.critic_mlp + [1], last_act=False) for _ in range(self.num_primitives))
         self.precision = cfg.precision
 
     def features(self, x_bnc: torch.Tensor, plan: SamplingPlan, points_br: torch.Tensor | None = None) -> torch.Tensor:
@@ -116,14 +150,34 @@ class CriticMap(nn.Module):
                 return self.backbone.query_features(x_bnc, plan, points_br)[0]
             return self.backbone(x_bnc, plan, points_br)[0]
 
+    def _heads(self, heads, f: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        """Per-primitive Q: f (..., C), a (..., P, D) -> (..., P)."""
+        return torch.stack([head(torch.cat([f, a[..., k, :].to(f.dtype)], -1)).squeeze(-1).float()
+                            for k, head in enumerate(heads)], -1)
+
     def q(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         with autocast(f_bnc.device, self.precision):
+            if self.num_primitives > 1:
+                return self._heads(self.q1s, f_bnc, a_bn3), self._heads(self.q2s, f_bnc, a_bn3)
             h = torch.cat([f_bnc, a_bn3.to(f_bnc.dtype)], dim=-1)
             return self.q1(h).squeeze(-1).float(), self.q2(h).squeeze(-1).float()
 
     def q1_only(self, f_bnc: torch.Tensor, a_bn3: torch.Tensor) -> torch.Tensor:
         with autocast(f_bnc.device, self.precision):
+            if self.num_primitives > 1:
+                return self._heads(self.q1s, f_bnc, a_bn3)
             return self.q1(torch.cat([f_bnc, a_bn3.to(f_bnc.dtype)], dim=-1)).squeeze(-1).float()
+
+    def q_chosen(self, f_bc: torch.Tensor, a_bd: torch.Tensor, primitive_b: torch.Tensor | None
+                 ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Twin Q at each sample's chosen point (features f_bc) for its motion and primitive."""
+        if self.num_primitives == 1:
+            return self.q(f_bc, a_bd)
+        with autocast(f_bc.device, self.precision):
+            idx = primitive_b.view(-1, 1)
+            q1 = torch.cat([h(torch.cat([f_bc, a_bd.to(f_bc.dtype)], -1)).float() for h in self.q1s], -1)
+            q2 = torch.cat([h(torch.cat([f_bc, a_bd.to(f_bc.dtype)], -1)).float() for h in self.q2s], -1)
+            return q1.gather(1, idx).squeeze(1), q2.gather(1, idx).squeeze(1)
 
 
 class ObsBatch:
@@ -136,7 +190,7 @@ class ObsBatch:
     """
 
     def __init__(self, points_bn3, flow_bn3, object_mask_bn, valid_bn, cfg: NetworkConfig, fps=None,
-                 goal: str = "flow"):
+                 goal: str = "flow", primitive_valid_bnp=None):
         if goal not in GOAL_ENCODINGS:
             raise ValueError(f"unknown goal encoding {goal!r}; known: {sorted(GOAL_ENCODINGS)}")
         self.n_points = valid_bn.shape[1]
@@ -157,6 +211,10 @@ class ObsBatch:
         self.candidates_bc = self.candidates_bn[:, self.cols]
         self.col_of = torch.full((n,), -1, dtype=torch.long, device=self.valid_bn.device)
         self.col_of[self.cols] = torch.arange(len(self.cols), device=self.valid_bn.device)
+        # (B, C', P): a (point, primitive) pair is a candidate where the primitive's precondition holds
+        self.candidates_bcp = None
+        if primitive_valid_bnp is not None:
+            self.candidates_bcp = self.candidates_bc.unsqueeze(-1) & (primitive_valid_bnp[:, self.cols] > 0.5)
         self.plan = build_plan(points_bn3, self.valid_bn, cfg.backbone, self.cols, fps)
         if goal == "flow":  # the default path builds only what it uses
             self.x_bnc = point_features(flow_bn3.float(), object_mask_bn.float(), self.valid_bn, self.plan.scale_b)
@@ -182,4 +240,5 @@ class ObsBatch:
         fps = None
         if "fps1" in obs and "fps2" in obs:
             fps = (torch.as_tensor(obs["fps1"], device=device).long(), torch.as_tensor(obs["fps2"], device=device).long())
-        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg, fps, goal)
+        pv = torch.as_tensor(obs["primitive_valid"], device=device) if "primitive_valid" in obs else None
+        return cls(t["points"].float(), t["flow"].float(), t["object_mask"].float(), t["valid"], cfg, fps, goal, pv)

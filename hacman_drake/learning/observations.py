@@ -47,11 +47,15 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
     out["index"][:k] = keep
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
+    if "primitive_valid" in obs:  # (N, P): each primitive's precondition at each point (several primitives)
+        pv = np.asarray(obs["primitive_valid"], np.float32)
+        out["primitive_valid"] = np.zeros((size, pv.shape[1]), np.float32)
+        out["primitive_valid"][:k] = pv[keep]
     return out
 
 
 def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state") if k in obs_list[0])
+    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state", "primitive_valid") if k in obs_list[0])
     return {k: np.stack([o[k] for o in obs_list]) for k in keys}
 
 

@@ -45,8 +45,8 @@ def _zeros(shape: tuple[int, ...], dtype) -> np.ndarray:
     return np.frombuffer(mmap.mmap(-1, count * dtype.itemsize), dtype=dtype, count=count).reshape(shape)
 
 
-def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str,
-                state_dim: int = 0) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str, state_dim: int = 0,
+                num_primitives: int = 1) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     m1, m2 = fps_sizes
     lay = {"xyz": ((n,), np.uint32), "box": ((2, 2, 3), np.float32),  # [object|rest][lo|span][xyz]
            "mask_bits": (((n + 7) // 8,), np.uint8), "valid_bits": (((n + 7) // 8,), np.uint8),
@@ -56,13 +56,18 @@ def _obs_layout(n: int, fps_sizes: tuple[int, int], flow: str,
                                                         np.float32 if flow == "rigid" else np.float16)
     if state_dim:  # the state baselines' pose vector
         lay["state"] = ((state_dim,), np.float32)
+    if num_primitives > 1:  # each primitive's precondition per point, as bits
+        lay["prim_bits"] = ((num_primitives, (n + 7) // 8), np.uint8)
     return lay
 
 
-def _transition_layout(n: int, action_dim: int = 3) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
-    return {"t_slot": ((2,), np.int32), "t_gen": ((2,), np.uint32),
-            "point": ((), np.int16 if n < 2 ** 15 else np.int32), "motion": ((action_dim,), np.float32),
-            "reward": ((), np.float32), "terminated": ((), np.bool_)}
+def _transition_layout(n: int, action_dim: int = 3, num_primitives: int = 1) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    lay = {"t_slot": ((2,), np.int32), "t_gen": ((2,), np.uint32),
+           "point": ((), np.int16 if n < 2 ** 15 else np.int32), "motion": ((action_dim,), np.float32),
+           "reward": ((), np.float32), "terminated": ((), np.bool_)}
+    if num_primitives > 1:
+        lay["primitive"] = ((), np.int8)
+    return lay
 
 
 def _row_bytes(layout: dict) -> int:
@@ -118,11 +123,13 @@ def apply_flow_map(points: np.ndarray, flow_map: np.ndarray, obj: np.ndarray) ->
 class ReplayBuffer:
     def __init__(self, capacity: int, num_points: int, obs_capacity: int | None = None,
                  fps_sizes: tuple[int, int] | None = None, backbone=None, flow: str = "rigid",
-                 state_dim: int = 0, action_dim: int = 3):
+                 state_dim: int = 0, action_dim: int = 3, num_primitives: int = 1):
         """backbone: the BackboneConfig whose FPS plan is computed on insertion (sets fps_sizes);
         without it, observations must bring `fps1`/`fps2` of size fps_sizes, or none (0, 0).
         state_dim > 0 stores each observation's "state" vector; action_dim is the stored action's
-        length (3: HACMan's motion; the baselines' continuous action: 6 regress, 3 delta)."""
+        length (3: HACMan's motion, the action layout's motion_dim with the App. C options; the
+        baselines' continuous action: 6 regress, 3 delta). With num_primitives > 1, observations
+        bring `primitive_valid` (n, P) and transitions their primitive."""
         from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
 
         if flow not in ("rigid", "dense"):
@@ -133,8 +140,9 @@ class ReplayBuffer:
         self.fps_sizes = tuple(plan_sizes(self.n, backbone)) if backbone is not None else tuple(fps_sizes or (0, 0))
         self.flow = flow
         self.state_dim, self.action_dim = int(state_dim), int(action_dim)
-        self._obs_lay = _obs_layout(self.n, self.fps_sizes, flow, self.state_dim)
-        self._tr_lay = _transition_layout(self.n, self.action_dim)
+        self.num_primitives = int(num_primitives)
+        self._obs_lay = _obs_layout(self.n, self.fps_sizes, flow, self.state_dim, self.num_primitives)
+        self._tr_lay = _transition_layout(self.n, self.action_dim, self.num_primitives)
         for k, (shape, dt) in self._obs_lay.items():
             setattr(self, k, _zeros((self.obs_capacity, *shape), dt))
         for k, (shape, dt) in self._tr_lay.items():
@@ -170,6 +178,8 @@ class ReplayBuffer:
             self.state[s] = obs["state"]
         self.mask_bits[s] = np.packbits(obj)
         self.valid_bits[s] = np.packbits(valid)
+        if self.num_primitives > 1:
+            self.prim_bits[s] = np.packbits(np.asarray(obs["primitive_valid"]).T > 0.5, axis=1)
         if self.fps_sizes[0]:
             if self.backbone is not None:
                 fps1, fps2 = self._plan(pts, valid)
@@ -200,8 +210,10 @@ class ReplayBuffer:
                              f"after fitting one); store it per point with ReplayBuffer(flow='dense')")
 
     def add(self, obs_h: tuple[int, int], point: int, motion: np.ndarray, reward: float, terminated: bool,
-            next_h: tuple[int, int]) -> None:
+            next_h: tuple[int, int], primitive: int = 0) -> None:
         i = self.ptr
+        if self.num_primitives > 1:
+            self.primitive[i] = primitive
         self.t_slot[i] = (obs_h[0], next_h[0])
         self.t_gen[i] = (obs_h[1], next_h[1])
         self.point[i], self.motion[i] = point, motion
@@ -224,6 +236,9 @@ class ReplayBuffer:
             out["fps1"], out["fps2"] = self.fps1[slots].astype(np.int64), self.fps2[slots].astype(np.int64)
         if self.state_dim:
             out["state"] = self.state[slots].copy()
+        if self.num_primitives > 1:
+            bits = np.unpackbits(self.prim_bits[slots], axis=2, count=self.n)  # (B, P, n)
+            out["primitive_valid"] = bits.transpose(0, 2, 1).astype(np.float32)
         return out
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict:
@@ -237,9 +252,12 @@ class ReplayBuffer:
             idx[dead] = rng.integers(0, self.size, size=int(dead.sum()))
         else:
             raise RuntimeError("replay buffer holds almost no live transitions; raise obs_capacity")
-        return {"obs": self._obs(self.t_slot[idx, 0]), "next_obs": self._obs(self.t_slot[idx, 1]),
-                "point": self.point[idx].astype(np.int64), "motion": self.motion[idx],
-                "reward": self.reward[idx], "terminated": self.terminated[idx]}
+        out = {"obs": self._obs(self.t_slot[idx, 0]), "next_obs": self._obs(self.t_slot[idx, 1]),
+               "point": self.point[idx].astype(np.int64), "motion": self.motion[idx],
+               "reward": self.reward[idx], "terminated": self.terminated[idx]}
+        if self.num_primitives > 1:
+            out["primitive"] = self.primitive[idx].astype(np.int64)
+        return out
 
     # ------------------------------------------------------------------ accounting
     def bytes_per_obs(self) -> int:
@@ -283,10 +301,12 @@ class ReplayBuffer:
                 raise ValueError(f"{path} is a replay buffer of format {meta[0] if len(meta) == 11 else 1}; "
                                  f"this build reads format {FORMAT}")
             _, cap, n, ocap, optr, ocount, ptr, size, f1, f2, rigid = meta
-            # state and action sizes are the saved arrays' own (buffers saved before they existed: 0, 3)
+            # state, action and primitive sizes are the saved arrays' own (buffers saved before they
+            # existed: 0, 3, 1)
             state_dim = int(z["state"].shape[1]) if "state" in z.files else 0
+            prims = int(z["prim_bits"].shape[1]) if "prim_bits" in z.files else 1
             buf = cls(cap, n, ocap, (f1, f2), flow="rigid" if rigid else "dense", state_dim=state_dim,
-                      action_dim=int(z["motion"].shape[1]))
+                      action_dim=int(z["motion"].shape[1]), num_primitives=prims)
             if backbone is not None:
                 from hacman_drake.learning.pointnet2 import fps_sizes as plan_sizes
 

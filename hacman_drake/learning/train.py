@@ -32,7 +32,7 @@ import torch
 from hacman_drake.learning import checkpoint as ckpt
 from hacman_drake.learning.agents import buffer_dims, env_options, make_agent, make_policy, stored_action
 from hacman_drake.learning.collect import Collector, make_collector
-from hacman_drake.learning.configs import Config, save_config
+from hacman_drake.learning.configs import Config, save_config, sync_action
 from hacman_drake.learning.evaluate import run_episodes, summarize
 from hacman_drake.learning.hybrid_td3 import Batch
 from hacman_drake.learning.networks import ObsBatch
@@ -163,12 +163,13 @@ def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
     return Batch(obs=ObsBatch.from_arrays(s["obs"], cfg.network, device, goal),
                  next_obs=ObsBatch.from_arrays(s["next_obs"], cfg.network, device, goal),
                  point_b=t(s["point"]), motion_b3=t(s["motion"]).float(), reward_b=t(s["reward"]).float(),
-                 terminated_b=t(s["terminated"]))
+                 terminated_b=t(s["terminated"]), primitive_b=t(s["primitive"]) if "primitive" in s else None)
 
 
 class Trainer:
     def __init__(self, cfg: Config, opts: RunOptions, resume: bool = False,
                  collector_factory: Callable[..., Collector] | None = None):
+        cfg, opts.env_overrides = sync_action(cfg, opts.env_overrides)  # one action layout for env and learner
         self.cfg, self.opts = cfg, opts
         self.out = Path(opts.out_dir)
         self.ckpt_root = self.out / "checkpoints"
@@ -365,7 +366,7 @@ class Trainer:
             nxt = self._learner_obs([res.obs])[0]
             nh = self.buffer.add_obs(nxt)
             self.buffer.add(ro.handles[i], int(extra["learner_point"][i]), stored_action(actions, extra, i),
-                            scale * res.reward, res.terminated, nh)
+                            scale * res.reward, res.terminated, nh, actions[i].get("primitive", 0))
             self.env_steps += 1
             stored += 1
             ro.returns[i] += res.reward

@@ -13,7 +13,7 @@ from pydrake.systems.framework import Context, LeafSystem, State
 
 from hacman_drake.control.primitive import ExecutorStatus
 from hacman_drake.envs.action_modes import command_for
-from hacman_drake.envs.spaces import InvalidActionError
+from hacman_drake.envs.spaces import ActionLayout, InvalidActionError
 from hacman_drake.perception.observation import Observation
 
 
@@ -30,6 +30,7 @@ class HACManPolicy(LeafSystem):
     def __init__(self, policy, period: float = 0.01, budget: int = 10**9):
         super().__init__()
         self._policy = policy
+        self._layout = getattr(policy, "layout", None) or ActionLayout()  # what its actions hold
         self._obs_port = self.DeclareAbstractInputPort("observation", AbstractValue.Make(Observation.empty()))
         self._status_port = self.DeclareVectorInputPort("executor.status", ExecutorStatus.SIZE)
         self._command = self.DeclareAbstractState(AbstractValue.Make(None))
@@ -63,7 +64,7 @@ class HACManPolicy(LeafSystem):
         obs_dict = obs.as_dict()
         decision = self._policy.decide(obs_dict)
         try:  # the policy's action mode: a contact point (HACMan), or a baseline's (envs/action_modes.py)
-            cmd = command_for(getattr(self._policy, "mode", "point"), decision.action, obs_dict, count + 1)
+            cmd = command_for(getattr(self._policy, "mode", "point"), decision.action, obs_dict, count + 1, self._layout)
         except InvalidActionError as err:  # a policy bug must never become a gripper motion
             raise RuntimeError(f"policy produced an invalid action: {err}") from err
         state.get_mutable_abstract_state(self._command).set_value(cmd)

@@ -67,7 +67,11 @@ def MakeTaskDiagram(
     `library` (control/primitives.Primitive instances) replaces the primitives the config names.
     """
     perception = perception or PerceptionConfig()
-    primitive = primitive or PrimitiveConfig()
+    if primitive is None:  # the policy's action layout, if it has one (a checkpoint trained with App. C options)
+        from hacman_drake.control.primitives import configure
+
+        layout = getattr(policy, "layout", None)
+        primitive = configure(PrimitiveConfig(), layout) if layout is not None else PrimitiveConfig()
     goal_source = goal_source or ("registration" if hardware else "ground_truth")
     if hardware and (goal_source != "registration" or primitive.precontact_mode != "move"):
         raise ValueError("the hardware build needs goal_source='registration' and precontact_mode='move'")
