@@ -43,6 +43,16 @@ def variant_object_set(variant: str) -> str:
     return getattr(module, "VARIANT_CONFIGS", {}).get(variant, {}).get("object_set", "train")
 
 
+def episode_steps(variant: str, overrides: dict | None = None) -> int:
+    """The episode length a variant runs with these overrides (its VARIANT_CONFIGS' max_steps, 10 if unstated)."""
+    if variant not in VARIANTS:
+        raise KeyError(f"unknown env variant {variant!r}; known: {sorted(VARIANTS)}")
+    if overrides and "max_steps" in overrides:
+        return int(overrides["max_steps"])
+    module = importlib.import_module(VARIANTS[variant].split(":")[0])
+    return int(getattr(module, "VARIANT_CONFIGS", {}).get(variant, {}).get("max_steps", 10))
+
+
 def make_env(variant: str, seed: int | None = None, **overrides: Any) -> gym.Env:
     """Build the env for a named task variant (see VARIANTS) with config overrides."""
     if variant not in VARIANTS:

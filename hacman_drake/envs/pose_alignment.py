@@ -352,15 +352,18 @@ def _load_objects(object_set: str):
     return objects
 
 
+# Every variant states its episode length (the paper's 10 steps; App. C also evaluates 30): runs
+# and evals record the length they used (learning/train.py meta, eval results), and
+# `--max-steps` / `--env-opt max_steps=30` trains or evaluates longer episodes.
 VARIANT_CONFIGS = {
-    "single-planar": dict(task="planar", object_set="single-cube"),
-    "single-6d-fixed-init": dict(task="6d-fixed-init", object_set="single-cube"),
-    "single-6d": dict(task="6d", object_set="single-cube"),
+    "single-planar": dict(task="planar", object_set="single-cube", max_steps=10),
+    "single-6d-fixed-init": dict(task="6d-fixed-init", object_set="single-cube", max_steps=10),
+    "single-6d": dict(task="6d", object_set="single-cube", max_steps=10),
     # Training variants train on the train split; `eval --split` picks the evaluation split.
-    "cylindrical-planar": dict(task="planar", object_set="cylindrical-train"),
-    "cylindrical-6d-fixed-init": dict(task="6d-fixed-init", object_set="cylindrical-train"),
-    "cylindrical-6d": dict(task="6d", object_set="cylindrical-train"),
-    "all-6d": dict(task="6d", object_set="train", size_scale_range=(0.8, 1.2)),
+    "cylindrical-planar": dict(task="planar", object_set="cylindrical-train", max_steps=10),
+    "cylindrical-6d-fixed-init": dict(task="6d-fixed-init", object_set="cylindrical-train", max_steps=10),
+    "cylindrical-6d": dict(task="6d", object_set="cylindrical-train", max_steps=10),
+    "all-6d": dict(task="6d", object_set="train", size_scale_range=(0.8, 1.2), max_steps=10),
 }
 
 

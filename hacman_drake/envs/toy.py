@@ -253,11 +253,14 @@ class ToyPushEnv(gym.Env):
         return True
 
 
+VARIANT_CONFIGS = {"toy-planar": dict(max_steps=10), "toy-6d": dict(max_steps=10)}
+
+
 def make_variant(variant: str, seed: int | None = None, **overrides: Any) -> gym.Env:
     """Factory named in hacman_drake.envs.VARIANTS: "toy-planar" or "toy-6d"."""
     if variant not in ("toy-planar", "toy-6d"):
         raise KeyError(f"toy env has variants 'toy-planar' and 'toy-6d', not {variant!r}")
-    kwargs: dict[str, Any] = {"six_d": variant == "toy-6d"}
+    kwargs: dict[str, Any] = {"six_d": variant == "toy-6d", **VARIANT_CONFIGS[variant]}
     if variant == "toy-6d":
         kwargs["half_extents"] = (0.05, 0.035, 0.02)
     kwargs.update(overrides)

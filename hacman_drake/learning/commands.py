@@ -47,8 +47,12 @@ def add_parser(subparsers) -> None:
     t.add_argument("--ablation", default=None,
                    help="method other than HACMan: greedy | random-location | no-actor-map | goal-pc | goal-transform "
                         "| global-query | regress-location | regress-location-state | no-location | no-location-state "
-                        "(configs.ABLATIONS; the baselines set the env's action mode and state observation themselves)")
-    t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE", help="make_env override")
+                        "| 6d-motion | 6d-contact | contact-offset | push-poke (configs.ABLATIONS; the baselines set the "
+                        "env's action mode and state observation themselves)")
+    t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="make_env override, e.g. motion=6d, contact=6d, contact_offset=true, primitives=[push,poke]")
+    t.add_argument("--max-steps", type=positive_int, default=None,
+                   help="episode length (default: the variant's, 10; recorded in the run's meta)")
     t.add_argument("--in-process", action="store_true", help="run envs in this process (fast toy envs)")
     t.add_argument("--ray", metavar="ADDRESS", default=None,
                    help="env workers as Ray actors: 'local' (this machine's Ray) or a Ray cluster address")
@@ -96,6 +100,7 @@ def _fail(command: str, msg: str) -> int:
 
 def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | None]:
     """(the run's recorded variant, seed and env options; an error message for a conflicting flag)."""
+    from hacman_drake.envs import episode_steps
     from hacman_drake.learning.checkpoint import load_checkpoint
 
     _, _, _, meta = load_checkpoint(out, prefer="latest")
@@ -104,7 +109,8 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
     if rec["variant"] is None or rec["seed"] is None:
         return rec, f"the latest checkpoint in {out} does not record its variant and seed; cannot resume safely"
     given = {"--variant": (args.variant, rec["variant"]), "--seed": (args.seed, rec["seed"]),
-             "--env-opt": (_kv(args.env_opt) if args.env_opt else None, rec["env_overrides"])}
+             "--env-opt": (_kv(args.env_opt) if args.env_opt else None, rec["env_overrides"]),
+             "--max-steps": (args.max_steps, episode_steps(rec["variant"], rec["env_overrides"]))}
     for flag, (value, recorded) in given.items():
         if value is not None and value != recorded:
             return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
@@ -150,6 +156,8 @@ def run_train(args: argparse.Namespace) -> int:
         except (ValueError, KeyError, OSError) as err:
             return _fail("train", str(err))
         variant, seed, env_overrides = args.variant or "single-planar", args.seed or 0, _kv(args.env_opt)
+        if args.max_steps:
+            env_overrides["max_steps"] = args.max_steps
     if variant not in VARIANTS:
         return _fail("train", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     opts = RunOptions(variant=variant, out_dir=out, seed=seed, device=device, total_steps=args.steps,
@@ -201,7 +209,11 @@ def run_eval(args: argparse.Namespace) -> int:
         overrides["max_steps"] = args.max_steps
     if args.goal_source is not None:
         overrides["goal_source"] = args.goal_source
-    out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}"
+    from hacman_drake.envs import episode_steps
+
+    max_steps = episode_steps(variant, overrides)
+    length = "" if max_steps == 10 else f"-{max_steps}steps"  # a result says its episode length
+    out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}{length}"
     problem = check_out_dir(out)
     if problem:
         return _fail("eval", problem)
@@ -217,7 +229,7 @@ def run_eval(args: argparse.Namespace) -> int:
     ran_on_the_set = set(object_set_members(object_set)) >= {r["object"].split("@")[0] for r in records if "object" in r}
     if common is not None and ran_on_the_set:  # the paper's Table 3 "common categories" row (not for the toy); names carry "@<scale>"
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
-    summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set,
+    summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
                     "env_overrides": overrides, "trained_steps": meta.get("step")})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")

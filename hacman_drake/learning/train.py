@@ -234,7 +234,10 @@ class Trainer:
         return {"actor": self.agent.actor.state_dict(), "critic": self.agent.critic.state_dict()}
 
     def _meta(self, extra: dict | None = None) -> dict:
+        from hacman_drake.envs import episode_steps
+
         return {"variant": self.opts.variant, "seed": self.opts.seed, "env_overrides": self.opts.env_overrides,
+                "max_steps": episode_steps(self.opts.variant, self.opts.env_overrides),
                 "total_steps": self.total_steps, "num_workers": self.num_envs, "episodes": self.episodes,
                 **(extra or {})}
 
