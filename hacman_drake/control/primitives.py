@@ -183,3 +183,10 @@ def configure(config: PrimitiveConfig, layout: ActionLayout) -> PrimitiveConfig:
     """The executor config that runs actions of `layout` (its primitives and push options)."""
     return dc.replace(config, primitives=layout.primitives, contact=layout.contact, motion=layout.motion)
 
+
+
+def primitive_valid(library: list[Primitive], obs: dict) -> np.ndarray:
+    """(N, P) float: each primitive's precondition at each valid object point, 0 elsewhere; the
+    observation's `primitive_valid` for libraries of more than one (the critic map's argmax mask)."""
+    obj = (np.asarray(obs["valid"]) > 0.5) & (np.asarray(obs["object_mask"]) > 0.5)
+    return np.stack([p.is_valid(obs["points"], obs["normals"]) & obj for p in library], 1).astype(np.float32)

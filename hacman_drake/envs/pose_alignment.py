@@ -21,7 +21,7 @@ from hacman_drake.control.driver import PrimitiveOutcome, SimulationError
 from hacman_drake.control.primitive import PrimitiveCommand, PrimitiveConfig
 from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.backend import WorldBackend
-from hacman_drake.control.primitives import configure
+from hacman_drake.control.primitives import configure, make_library, primitive_valid
 from hacman_drake.envs.spaces import OBS_KEYS, ActionLayout, action_space, check_can_step, observation_space
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of, mean_flow_distance
 from hacman_drake.perception.observation import Observation
@@ -143,6 +143,9 @@ class PoseAlignmentEnv(gym.Env):
         self.action_space = modes.mode_action_space(self.config.action_mode,
                                                     action_space(n, self.config.perception.num_object_points, self.layout),
                                                     self.layout)
+        self._library = make_library(self.config.primitive)
+        if self.layout.num_primitives > 1:  # each primitive's precondition per point (the policy's mask)
+            self.observation_space["primitive_valid"] = gym.spaces.Box(0.0, 1.0, (n, self.layout.num_primitives), np.float32)
         self.backend: WorldBackend = _make_backend(self.config, self.scenario, meshcat)
         self._spec = None
         self._scale = 1.0
@@ -233,10 +236,13 @@ class PoseAlignmentEnv(gym.Env):
         return modes.command_for(self.config.action_mode, action, self._obs, self._command_id, self.layout)
 
     def _public(self, obs: dict) -> dict[str, np.ndarray]:
-        """What the env hands out: the contract's arrays (+ "state" with state_obs)."""
+        """What the env hands out: the contract's arrays (+ "state" with state_obs, + "primitive_valid"
+        with more than one primitive)."""
         out = {k: obs[k] for k in OBS_KEYS}
         if self.config.state_obs:
             out["state"] = obs["state"]
+        if self.layout.num_primitives > 1:
+            out["primitive_valid"] = obs["primitive_valid"]
         return out
 
     def close(self) -> None:
@@ -289,6 +295,8 @@ class PoseAlignmentEnv(gym.Env):
         if self.config.state_obs:
             X_WE = modes.pose6_to_matrix(self.backend.gripper_pose()) if self.config.action_mode == "delta" else None
             obs["state"] = modes.state_vector(X_WO, self._X_WG, X_WE)
+        if self.layout.num_primitives > 1:
+            obs["primitive_valid"] = primitive_valid(self._library, obs)
         self._obs = obs
         return self._public(obs)
 

@@ -25,7 +25,8 @@ import gymnasium as gym
 import numpy as np
 
 from hacman_drake.envs import action_modes as modes
-from hacman_drake.envs.spaces import action_space, check_can_step, observation_space, validate_action
+from hacman_drake.envs.spaces import (ActionLayout, action_space, check_can_step, observation_space, validate_action,
+                                      validate_primitive)
 
 
 def _yaw(theta: float) -> np.ndarray:
@@ -53,7 +54,7 @@ class ToyPushEnv(gym.Env):
                  success_threshold: float = 0.03, goal_translation=(0.05, 0.15), goal_yaw: float = np.pi / 4,
                  bin_half_size: float = 0.3, reward_scale: float = 1.0, seed: int | None = None,
                  object_set: str = "train", action_mode: str = "point", ee_distance_weight: float = 0.0,
-                 state_obs: bool = False):
+                 state_obs: bool = False, primitives: tuple[str, ...] = ("push",), poke_scale: float = 0.08):
         modes.check_action_mode(action_mode)
         if ee_distance_weight and action_mode != "delta":
             raise ValueError("ee_distance_weight is the delta action mode's reward term; set action_mode=delta")
@@ -67,12 +68,26 @@ class ToyPushEnv(gym.Env):
         self.goal_translation, self.goal_yaw = goal_translation, goal_yaw
         self.bin_half, self.reward_scale = bin_half_size, reward_scale
         self.object_set = object_set
+        # The library: push (above), and poke, a strike of poke_scale * (1 + 0.5 a) along the inward
+        # normal, valid where the Drake poke is (control/primitives.PokePrimitive: side faces).
+        self.layout = ActionLayout(tuple(primitives))
+        self._library = None
         self.observation_space = observation_space(self.n)
         if state_obs:
             self.observation_space["state"] = modes.state_space(action_mode)
+        modes.check_layout(action_mode, self.layout)
+        if self.layout.num_primitives > 1:
+            from hacman_drake.control.primitive import PrimitiveConfig
+            from hacman_drake.control.primitives import make_library, primitive_valid
+
+            self._primitive_valid = primitive_valid
+            self._library = make_library(PrimitiveConfig(primitives=self.layout.primitives))
+            self.observation_space["primitive_valid"] = gym.spaces.Box(0.0, 1.0, (self.n, self.layout.num_primitives),
+                                                                       np.float32)
+        self.poke_scale = poke_scale
         # Object points fill the first n_obj slots of every observation, so the space is exact:
         # action_space.sample() always names an object point.
-        self.action_space = modes.mode_action_space(action_mode, action_space(self.n, self.n_obj))
+        self.action_space = modes.mode_action_space(action_mode, action_space(self.n, self.n_obj, self.layout))
         self.gripper = np.zeros(3)
         self._rng = np.random.default_rng(seed)
         self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
@@ -160,6 +175,8 @@ class ToyPushEnv(gym.Env):
         valid[bg] = 1.0
         obs = {"points": pts, "normals": nrm, "flow": flow, "object_mask": mask, "valid": valid}
         self._add_state(obs)
+        if self._library is not None:
+            obs["primitive_valid"] = self._primitive_valid(self._library, obs)
         return obs
 
     def _info(self, executed: bool) -> dict[str, Any]:
@@ -205,9 +222,14 @@ class ToyPushEnv(gym.Env):
                 return False
             c, n = self._nearest_surface(start)
             return self._push(c, n, d)
-        idx, motion = validate_action(action, self._obs)
+        idx, motion = validate_action(action, self._obs, self.layout)
+        k = validate_primitive(action, self.layout)
         c, n = self._obs["points"][idx].astype(float), self._obs["normals"][idx].astype(float)
-        return self._push(c, n, self.action_scale * motion)
+        params, _ = self.layout.split(motion, k)
+        if self.layout.primitives[k] == "poke":
+            valid = self._obs["primitive_valid"][idx, k] > 0.5
+            return bool(valid) and self._push(c, n, -n * self.poke_scale * (1.0 + 0.5 * float(params[0])))
+        return self._push(c, n, self.action_scale * params)
 
     def _nearest_surface(self, p_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The box face point nearest p (world) on the face p lies most beyond, and its outward normal."""

@@ -11,7 +11,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem, State
 
-from hacman_drake.control.primitive import ExecutorStatus
+from hacman_drake.control.primitive import ExecutorStatus, PrimitiveConfig
+from hacman_drake.control.primitives import configure, make_library, primitive_valid
 from hacman_drake.envs.action_modes import command_for
 from hacman_drake.envs.spaces import ActionLayout, InvalidActionError
 from hacman_drake.perception.observation import Observation
@@ -31,6 +32,9 @@ class HACManPolicy(LeafSystem):
         super().__init__()
         self._policy = policy
         self._layout = getattr(policy, "layout", None) or ActionLayout()  # what its actions hold
+        self._library = None
+        if self._layout.num_primitives > 1:
+            self._library = make_library(configure(PrimitiveConfig(), self._layout))
         self._obs_port = self.DeclareAbstractInputPort("observation", AbstractValue.Make(Observation.empty()))
         self._status_port = self.DeclareVectorInputPort("executor.status", ExecutorStatus.SIZE)
         self._command = self.DeclareAbstractState(AbstractValue.Make(None))
@@ -62,6 +66,8 @@ class HACManPolicy(LeafSystem):
         if not np.any(obs.object_points_mask):
             return  # nothing to touch: hold (the episode runner reports the failure)
         obs_dict = obs.as_dict()
+        if self._library is not None:
+            obs_dict["primitive_valid"] = primitive_valid(self._library, obs_dict)
         decision = self._policy.decide(obs_dict)
         try:  # the policy's action mode: a contact point (HACMan), or a baseline's (envs/action_modes.py)
             cmd = command_for(getattr(self._policy, "mode", "point"), decision.action, obs_dict, count + 1, self._layout)

@@ -74,3 +74,57 @@ def test_a_command_naming_a_missing_primitive_or_too_few_params_is_refused(task_
     task_sim.reset()
     with pytest.raises(ValueError, match="needs 3 parameters"):
         run_primitive(task_sim.world, PrimitiveCommand(9, np.zeros(3), np.array([1.0, 0, 0]), np.zeros(2)))
+
+
+@pytest.fixture(scope="module")
+def sim_two():
+    from tests.conftest import TaskSim
+
+    return TaskSim(primitive=PrimitiveConfig(primitives=("push", "poke")))
+
+
+def test_poke_strikes_along_the_inward_normal_harder_with_strength(sim_two):
+    """A poke on the cube's -x face moves it along +x, further the stronger the strike."""
+    moved = []
+    for strength in (-1.0, 1.0):
+        sim_two.reset()
+        x0 = sim_two.object_pose().translation()
+        out = run_primitive(sim_two.world, PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]),
+                                                            np.array([strength]), primitive=1))
+        assert out.executed
+        d = sim_two.object_pose().translation() - x0
+        assert abs(d[1]) < 3e-3 and abs(d[2]) < 3e-3
+        moved.append(d[0])
+    assert 0.005 < moved[0] < moved[1] - 0.015, moved  # strike depth 1.5 cm vs 4.5 cm past the face
+
+
+def test_poke_precondition_skips_a_top_face_strike(sim_two):
+    (_, poke) = sim_two.task.executor.library
+    assert list(poke.is_valid(np.zeros((3, 3)), np.array([[0, 0, 1.0], [1.0, 0, 0], [0.6, 0, 0.8]]))) == [False, True, False]
+    sim_two.reset()
+    x0 = sim_two.object_pose().translation()
+    out = run_primitive(sim_two.world, PrimitiveCommand(2, np.array([0.0, 0.0, 0.06]), np.array([0.0, 0.0, 1.0]),
+                                                        np.array([0.0]), primitive=1))
+    assert not out.executed and "precondition" in out.reason
+    assert np.linalg.norm(sim_two.object_pose().translation() - x0) < 1e-3
+
+
+def test_env_with_two_primitives_reports_their_preconditions_and_runs_a_poke():
+    from hacman_drake.envs import make_env
+    from hacman_drake.envs.spaces import InvalidActionError
+
+    env = make_env("single-planar", seed=0, primitives=["push", "poke"])
+    assert env.action_space["primitive"].n == 2 and env.action_space["motion"].shape == (3,)
+    obs, _ = env.reset(seed=3)
+    pv = obs["primitive_valid"]
+    obj = obs["object_mask"] > 0.5
+    assert pv[obj, 0].all() and not pv[~obj].any()
+    np.testing.assert_array_equal(pv[obj, 1] > 0.5, np.abs(obs["normals"][obj, 2]) < 0.5)
+    with pytest.raises(InvalidActionError, match="primitive"):
+        env.step({"point": int(np.flatnonzero(obj)[0]), "motion": np.zeros(3, np.float32)})
+    cand = np.flatnonzero(pv[:, 1] > 0.5)  # a side point at mid-height (low rows put the palm on the table)
+    side = int(cand[np.argmin(np.abs(obs["points"][cand, 2] - obs["points"][obj, 2].mean()))])
+    x0 = env.object_pose()[:3, 3]
+    obs, _, _, _, info = env.step({"point": side, "motion": np.ones(3, np.float32), "primitive": 1})
+    assert info["action_executed"] and np.linalg.norm(env.object_pose()[:3, 3] - x0) > 0.01
+    env.close()
