@@ -13,7 +13,7 @@ import dataclasses as dc
 class Method:
     name: str
     label: str  # the paper's column name
-    table: str  # "5" (baselines), "6" (ablations); HACMan is in both
+    table: str  # "5" (baselines), "6" (ablations), "C" (App. C motion parameters); HACMan is in all
     ablation: str | None = None  # learning.configs.ABLATIONS key, None for HACMan
 
     def train_args(self) -> list[str]:
@@ -21,7 +21,7 @@ class Method:
 
 
 METHODS: dict[str, Method] = {m.name: m for m in (
-    Method("hacman", "Ours", "56"),
+    Method("hacman", "Ours", "56C"),
     Method("no-location-state", "No Contact Location (State)", "5", "no-location-state"),
     Method("no-location", "No Contact Location (Point Cloud)", "5", "no-location"),
     Method("regress-location-state", "Regress Contact Location (State)", "5", "regress-location-state"),
@@ -32,6 +32,10 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("goal-pc", "No Flow (Goal PC)", "6", "goal-pc"),
     Method("goal-transform", "No Flow (Goal Pose)", "6", "goal-transform"),
     Method("no-actor-map", "No Action Map", "6", "no-actor-map"),
+    Method("6d-motion", "+ 6D Motion", "C", "6d-motion"),
+    Method("6d-contact", "+ 6D Contact", "C", "6d-contact"),
+    Method("contact-offset", "+ Contact Offset", "C", "contact-offset"),
+    Method("push-poke", "Push + Poke", "C", "push-poke"),
 )}
 
 # The paper's rows (Tables 5 and 6), in its order; other variants (e.g. toy ones) follow.

@@ -46,7 +46,7 @@ def _ordered_variants(grid: Grid) -> list[str]:
 
 
 def method_table(grid: Grid, results: list[dict], table: str | None) -> list[str]:
-    """Methods of `table` ("5", "6"; None = all of the grid's) as columns; [] if it compares nothing."""
+    """Methods of `table` ("5", "6", "C"; None = all of the grid's) as columns; [] if it compares nothing."""
     methods = [m for m in grid.methods if table is None or table in METHODS[m].table]
     if table is not None and all(m == "hacman" for m in methods):
         return []
@@ -82,6 +82,7 @@ def write_tables(grid: Grid, root: Path, command: str = "") -> dict[str, Path]:
         md += ["Command:", "", f"    {command}", ""]
     for title, lines in (("Table 5: baselines", method_table(grid, results, "5")),
                          ("Table 6: ablations", method_table(grid, results, "6")),
+                         ("Appendix C: motion parameters", method_table(grid, results, "C")),
                          ("Table 2: generalisation", split_table(grid, results))):
         if lines:
             md += [f"## {title}", "", *lines, ""]

@@ -283,6 +283,12 @@ ABLATIONS: dict[str, list[str]] = {
     "goal-pc": ["obs.goal_encoding=goal_pc"],
     "goal-transform": ["obs.goal_encoding=goal_transform"],
     "global-query": ["network.point_features=global_query"],
+    # Appendix C's extended motion parameters (action-space options; the env follows cfg.action)
+    # and a two-primitive library (HACMan++-style); same learner, wider or more heads.
+    "6d-motion": ["action.motion=6d"],
+    "6d-contact": ["action.contact=6d"],
+    "contact-offset": ["action.contact_offset=true"],
+    "push-poke": ["action.primitives=[push, poke]"],
     "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8", "algo.target_update_every=4"],
     "regress-location-state": ["algo.contact_mode=regress", "obs.input=state"],
     "no-location": ["algo.contact_mode=none", "algo.policy_delay=8", "algo.target_update_every=4",

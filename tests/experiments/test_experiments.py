@@ -118,3 +118,29 @@ def test_tiny_grid_with_baselines_runs_through_ray(tmp_path):
     for spec in grid.trials():
         result = json.loads((trial_dir(tmp_path, spec) / "result.json").read_text())
         assert 0.0 <= result["success"]["train"] <= 1.0
+
+
+def test_appendix_c_grids_build_and_tabulate(tmp_path):
+    """The App. C options are methods of the same learner: their configs build, the 30-step grid
+    passes its episode length to the env, and the table has an Appendix C section."""
+    from pathlib import Path
+
+    from hacman_drake.experiments.methods import METHODS
+    from hacman_drake.learning.configs import ABLATIONS, apply_overrides, named_config
+
+    root = Path(__file__).parents[2] / "scripts" / "grids"
+    motion = load_grid(root / "paper_appendix_c_motion.yaml")
+    motion.check_methods_build()
+    widths = {m: apply_overrides(named_config("paper"), ABLATIONS.get(METHODS[m].ablation, [])).action.layout.motion_dim
+              for m in motion.methods}
+    assert widths == {"hacman": 3, "6d-motion": 6, "6d-contact": 6, "contact-offset": 6, "push-poke": 3}
+    assert load_grid(root / "paper_appendix_c_longer_episodes.yaml").env_opts == {"max_steps": 30}
+    load_grid(root / "appendix_c_single_6d_reduced.yaml").check_methods_build()
+    grid = Grid(**{**TINY, "methods": ["hacman", "6d-motion"]})
+    for spec in grid.trials():
+        d = trial_dir(tmp_path, spec)
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({"method": spec.method, "variant": spec.variant, "seed": spec.seed,
+                                                   "success": {"train": 0.5}, "progress_csv": str(d / "none.csv")}))
+    md = write_tables(grid, tmp_path)["md"].read_text()
+    assert md.split("## Appendix C: motion parameters")[1].strip().splitlines()[0] == "| Variant | Ours | + 6D Motion |"
