@@ -329,3 +329,41 @@ def _gripper_q(backend) -> np.ndarray:
         plant = backend.task_diagram.station.plant
         return plant.GetPositions(plant.GetMyContextFromRoot(backend.world.root), backend.task_diagram.station.gripper).copy()
     return backend.world.gripper_q()
+
+
+def test_6d_contact_and_6d_motion_combine_in_both_engines(cube):
+    """One executor, both engines: a contact pitched 45 deg (ZYX y = -0.5 pi/2) is reached within
+    2 deg, and a commanded 43 deg roll during the push that follows is reached within 9 deg."""
+    from hacman_drake.control.primitive import Phase
+    from hacman_drake.poses import gimbal_to_matrix, zyx_to_matrix
+
+    def angle(R):
+        return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))))
+
+    cfg = PrimitiveConfig(motion="6d", contact="6d")
+    for cls in (DrakeBackend, MujocoBackend):
+        b = cls(Scenario(), PerceptionConfig(), cfg, 0.25)
+        b.load_object(cube)
+        b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+        w, rec = b.world, []
+        real = w.advance_to
+
+        def advance(t, w=w, real=real):
+            real(t)
+            if hasattr(w, "gripper_q"):
+                q = w.gripper_q()
+            else:
+                plant = w.task.station.plant
+                q = plant.GetPositions(plant.GetMyContextFromRoot(w.root), w.task.station.gripper)
+            rec.append((w.executor.phase(w.executor_context()), np.array(q)))
+
+        w.advance_to = advance
+        params = np.array([0.5, 0, 0, 0, 0, 1.0, 0, -0.5, 0])  # translation | roll delta | contact orientation
+        out = b.execute(PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]), params))
+        w.advance_to = real
+        assert out.executed
+        q_contact = next(q for p, q in rec if p == Phase.PUSH)
+        q_end = next(q for p, q in rec if p == Phase.RETREAT)
+        assert angle(gimbal_to_matrix(q_contact[3:]) @ zyx_to_matrix([0.0, -0.25 * np.pi, 0.0]).T) < 2.0
+        roll = angle(gimbal_to_matrix(q_end[3:]) @ gimbal_to_matrix(q_contact[3:]).T)
+        assert abs(roll - np.degrees(3 * cfg.rotation_scale)) < 9.0, (cls.__name__, roll)
