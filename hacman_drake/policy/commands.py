@@ -105,11 +105,14 @@ def _run_episodes(args: argparse.Namespace) -> int:
 
     name, policy = _policy(args)
     variant = dict(VARIANT_CONFIGS[args.variant])
-    variant["object_set"] = args.object
     mode = getattr(policy, "mode", "point")  # a baseline's action mode (envs/action_modes.py)
+    layout = getattr(policy, "layout", None)  # a checkpoint trained with App. C options or two primitives
+    trained = {} if layout is None else dict(primitives=layout.primitives, contact=layout.contact,
+                                             motion=layout.motion, contact_offset=layout.contact_offset)
     try:
-        config = PoseAlignmentConfig(**{**variant, "max_steps": args.max_steps, "goal_source": args.goal_source,
-                                        "action_mode": mode, **env_opts(args.env_opt)})
+        config = PoseAlignmentConfig(**{**variant, "object_set": args.object, "max_steps": args.max_steps,
+                                        "goal_source": args.goal_source, "action_mode": mode, **trained,
+                                        **env_opts(args.env_opt)})
     except TypeError as err:  # an --env-opt that is no config key
         raise ConfigError(f"--env-opt: {err}") from err
     scenario = load_scenario(config.scenario_file)

@@ -24,7 +24,8 @@ def _object_view(critic_map: CriticMap):
     obs = critic_map.observation
     m = (obs["object_mask"] > 0.5) & (obs["valid"] > 0.5)
     goal = obs["points"][m] + obs["flow"][m]
-    return P, Q, M, critic_map.chosen_point, critic_map.chosen_motion, goal
+    # the push's translation: the first three parameters (6-D options append rotation, orientation, offset)
+    return P, Q, M, critic_map.chosen_point, critic_map.chosen_motion[:3], goal
 
 
 def plot_critic_map(critic_map: CriticMap, path: str | Path, title: str = "") -> Path:

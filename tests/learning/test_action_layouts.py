@@ -75,3 +75,13 @@ def test_cli_trains_a_drake_variant_with_env_opt_motion_6d(tmp_path, tiny_cfg):
     rc = cli.main(["eval", "--checkpoint", str(out), "--episodes", "1", "--max-steps", "1", "--workers", "1",
                    "--in-process", "--out", str(tmp_path / "ev"), "--device", "cpu"])
     assert rc == 0
+    # the Drake policy system runs it too, with an executor built for 6-D motion
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+    from hacman_drake.task.diagram import MakeTaskDiagram
+    from hacman_drake.scenario import Scenario
+
+    policy = load_greedy_policy(latest, device="cpu")
+    assert MakeTaskDiagram(Scenario(), policy=policy).executor.config.motion == "6d"
+    rc = cli.main(["run", "--checkpoint", str(latest), "--episodes", "1", "--max-steps", "2", "--device", "cpu",
+                   "--out", str(tmp_path / "run_out")])
+    assert rc == 0 and (tmp_path / "run_out" / "run_results.json").exists()
