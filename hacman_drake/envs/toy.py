@@ -285,5 +285,9 @@ def make_variant(variant: str, seed: int | None = None, **overrides: Any) -> gym
     kwargs: dict[str, Any] = {"six_d": variant == "toy-6d", **VARIANT_CONFIGS[variant]}
     if variant == "toy-6d":
         kwargs["half_extents"] = (0.05, 0.035, 0.02)
-    kwargs.update(overrides)
+    physical = ("contact", "motion", "contact_offset")  # options the kinematic toy has no model for
+    bad = {k: overrides[k] for k in physical if k in overrides and overrides[k] != getattr(ActionLayout(), k)}
+    if bad:
+        raise ValueError(f"the toy env models 3-D pushes at a point (and pokes); {bad} needs a Drake variant")
+    kwargs.update({k: v for k, v in overrides.items() if k not in physical})
     return ToyPushEnv(seed=seed, **kwargs)

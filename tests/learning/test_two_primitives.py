@@ -95,3 +95,11 @@ def test_hybrid_td3_learns_toy_push_with_two_primitives(tmp_path):
     env_obs, lobs = _learner_obs(cfg, n=5)
     actions, _ = tr.policy.act(lobs, "greedy", np.random.default_rng(0))
     assert {a["primitive"] for a in actions} == {0, 1}
+
+
+def test_toy_refuses_options_it_has_no_model_for():
+    from hacman_drake.envs import make_env
+
+    with pytest.raises(ValueError, match="needs a Drake variant"):
+        make_env("toy-planar", motion="6d")
+    assert make_env("toy-planar", motion="3d").action_space["motion"].shape == (3,)
