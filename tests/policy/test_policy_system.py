@@ -122,3 +122,34 @@ def test_registration_goal_flow_reports_flow_and_actual_success():
     assert res.success == (res.goal_distance < cfg.success_threshold)
     assert res.true_success == (res.true_goal_distance < cfg.success_threshold)
     assert res.true_goal_distance < 0.06  # the scripted pushes did move the cube towards its goal (12 cm max)
+
+
+def test_a_two_primitive_6d_motion_checkpoint_runs_as_a_drake_system(tmp_path):
+    """The Drake policy system follows the checkpoint's action layout: it adds each primitive's
+    precondition to the observation, the command names a valid primitive, and the executor is
+    built for 6-D motion."""
+    import dataclasses as dc
+
+    import torch
+
+    from hacman_drake.learning.checkpoint import save_checkpoint
+    from hacman_drake.learning.configs import apply_overrides, named_config
+    from hacman_drake.learning.hybrid_td3 import HybridTD3
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+
+    torch.manual_seed(0)
+    cfg = apply_overrides(named_config("cpu-small"), ["action.primitives=[push, poke]", "action.motion=6d"])
+    sd = HybridTD3(cfg, device="cpu", seed=0).state_dict()
+    folder = save_checkpoint(tmp_path, "best", 0, cfg, {"actor": sd["actor"], "critic": sd["critic"]}, {})
+    policy = load_greedy_policy(folder, device="cpu")
+    env_cfg, sc, eps = _episodes(1)
+    env_cfg = dc.replace(env_cfg, primitives=("push", "poke"), motion="6d")
+    runner = PolicyRunner(policy, env_cfg, sc)
+    res = runner.run_episode(eps[0], keep_frames=True)
+    world = runner.world_for(eps[0].spec)
+    assert world.task.executor.config.motion == "6d" and [p.name for p in world.task.executor.library] == ["push", "poke"]
+    assert res.steps == 2 and np.all(np.isfinite(res.critic_maps[0].q_k[res.critic_maps[0].object_mask_k > 0.5]))
+    obs = res.critic_maps[0].observation  # what the system handed the policy: with the preconditions
+    assert obs["primitive_valid"].shape == (len(obs["points"]), 2)
+    action = policy.decide(obs).action
+    assert obs["primitive_valid"][action["point"], action["primitive"]] > 0.5 and action["motion"].shape == (6,)
