@@ -128,3 +128,36 @@ def test_env_with_two_primitives_reports_their_preconditions_and_runs_a_poke():
     obs, _, _, _, info = env.step({"point": side, "motion": np.ones(3, np.float32), "primitive": 1})
     assert info["action_executed"] and np.linalg.norm(env.object_pose()[:3, 3] - x0) > 0.01
     env.close()
+
+
+def test_gripper_joint_angles_round_trip_and_stay_continuous():
+    """ZYX orientations -> the gripper's serial roll-pitch-yaw joints and back, at random and at the
+    paper's limits (y, x = +-pi/2: gimbal lock), with yaw unwrapped next to the previous waypoint."""
+    from hacman_drake.poses import gimbal_to_matrix, matrix_to_gimbal, zyx_to_matrix
+
+    rng = np.random.default_rng(0)
+    lim = np.array([np.pi, np.pi / 2, np.pi / 2])
+    for zyx in [*rng.uniform(-1, 1, (200, 3)) * lim, *(np.array(c) * lim for c in ([1, 1, 1], [-1, 1, 0], [0, -1, 1]))]:
+        R = zyx_to_matrix(zyx)
+        np.testing.assert_allclose(gimbal_to_matrix(matrix_to_gimbal(R)), R, atol=1e-9)
+    near = np.array([0.0, 0.0, 3.1])
+    q = matrix_to_gimbal(zyx_to_matrix([-3.1, 0.0, 0.0]), near=near)  # yaw -3.1 is 0.08 rad from 3.1
+    assert abs(q[2] - (2 * np.pi - 3.1)) < 1e-9
+
+
+def test_6d_motion_plan_rotates_by_the_delta_each_repeat_about_the_fingertip():
+    from hacman_drake.poses import gimbal_to_matrix, zyx_to_matrix
+
+    cfg = PrimitiveConfig(motion="6d", contact="6d")
+    push = PushPrimitive(cfg)
+    assert push.param_dim == 9
+    params = np.array([0.2, 0.0, -0.5, 0.3, -0.6, 0.9, 0.1, 0.4, -0.2])
+    c = np.array([0.05, 0.0, 0.04])
+    plan = push.plan(c, np.array([0.0, 0.0, 1.0]), params)
+    R0 = zyx_to_matrix(np.array([np.pi, np.pi / 2, np.pi / 2]) * params[6:9])
+    np.testing.assert_allclose(gimbal_to_matrix(plan.precontact[3:]), R0, atol=1e-9)
+    dR = zyx_to_matrix(cfg.rotation_scale * params[3:6])
+    pushes = [s for s in plan.segments if s.phase == Phase.PUSH]
+    for k, seg in enumerate(pushes):
+        np.testing.assert_allclose(gimbal_to_matrix(seg.end[3:]), np.linalg.matrix_power(dR, k + 1) @ R0, atol=1e-9)
+        np.testing.assert_allclose(seg.end[:3], c + (k + 1) * cfg.action_scale * params[:3], atol=1e-12)
