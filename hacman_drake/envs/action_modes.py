@@ -21,7 +21,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from hacman_drake.envs.spaces import ActionLayout, InvalidActionError, object_half_extent, validate_action, validate_primitive
+from hacman_drake.envs.spaces import ActionLayout, InvalidActionError, validate_action, validate_primitive
 
 ACTION_MODES = ("point", "regress", "delta")
 EE_DISTANCE_FREE = 0.05  # the paper's 5 cm within which the distance term is zero
@@ -132,7 +132,7 @@ def command_for(mode: str, action: dict, obs: dict, command_id: int, layout: Act
     params, offset = layout.split(motion, k)
     contact = np.asarray(obs["points"][idx]).astype(float)
     if layout.contact_offset:
-        contact = contact + offset * object_half_extent(obs)
+        contact = contact + offset * object_bbox(obs["points"], obs["object_mask"], obs["valid"])[1]
     return PrimitiveCommand(command_id, contact, np.asarray(obs["normals"][idx]).astype(float), params, primitive=k)
 
 

@@ -116,13 +116,6 @@ def action_space(num_points: int, num_candidates: int | None = None, layout: Act
     return gym.spaces.Dict(spaces)
 
 
-def object_half_extent(obs: dict) -> np.ndarray:
-    """Half the axis-aligned bounding box of the observed object points: the contact offset's scale."""
-    obj = (np.asarray(obs["valid"]) > 0.5) & (np.asarray(obs["object_mask"]) > 0.5)
-    pts = np.asarray(obs["points"], float)[obj]
-    return 0.5 * (pts.max(0) - pts.min(0)) if len(pts) else np.zeros(3)
-
-
 class InvalidActionError(ValueError):
     """An action the env cannot execute: not an object point, out of range, or NaN."""
 

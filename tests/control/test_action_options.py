@@ -109,7 +109,7 @@ def _top_centre_point(obs) -> int:
 def test_contact_offset_moves_the_actual_contact_by_the_expected_amount():
     """Offset (0.6, -0.4, 0) on the top face's centre: the fingertip lands 0.6 and -0.4 half-extents away."""
     from hacman_drake.envs import make_env
-    from hacman_drake.envs.spaces import object_half_extent
+    from hacman_drake.envs.action_modes import object_bbox
 
     landed = {}
     for offset in (False, True):
@@ -122,7 +122,7 @@ def test_contact_offset_moves_the_actual_contact_by_the_expected_amount():
         out, rec = _recording(env.backend.world, lambda: env.step({"point": i, "motion": m}))
         assert out[4]["action_executed"]
         landed[offset] = _at_contact(rec)[:3] - obs["points"][i]
-        half = object_half_extent(obs)
+        half = object_bbox(obs["points"], obs["object_mask"], obs["valid"])[1]
         env.close()
     assert np.linalg.norm(landed[False][:2]) < 1e-3
     np.testing.assert_allclose(landed[True][:2], [0.6 * half[0], -0.4 * half[1]], atol=2e-3)
