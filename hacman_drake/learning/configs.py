@@ -178,7 +178,11 @@ class Config:
         if a.q_clamp[0] >= a.q_clamp[1]:
             raise ValueError(f"algo.q_clamp must be (low, high) with low < high, got {a.q_clamp}")
         try:
-            self.action.layout
+            layout = self.action.layout
+            if a.contact_mode != "point":  # the baselines take the push's options, as their env modes do
+                from hacman_drake.envs.action_modes import check_layout
+
+                check_layout({"regress": "regress", "none": "delta"}[a.contact_mode], layout)
         except (ValueError, TypeError) as err:
             raise ValueError(f"action: {err}") from err
         self._validate_sizes()

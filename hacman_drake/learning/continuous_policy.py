@@ -26,6 +26,7 @@ class ContinuousPolicy:
         self.agent, self.cfg, self.meta = agent, cfg, meta or {}
         self.net_cfg, self.algo, self.obs_cfg = cfg.network, cfg.algo, cfg.obs
         self.mode = env_action_mode(cfg)
+        self.layout = cfg.action.layout  # the push's options its motion follows
         self._rng = np.random.default_rng(seed)
 
     @classmethod

@@ -27,8 +27,10 @@ from hacman_drake.learning.pointnet2 import PointNet2Cls, mlp
 
 
 def action_dim(cfg: Config) -> int:
-    """Length of the baseline's continuous action: location + motion (regress) or motion (none)."""
-    return 6 if cfg.algo.contact_mode == "regress" else 3
+    """Length of the baseline's continuous action: location + motion (regress) or motion (none); the
+    motion is the push's parameters (3, or 6 with the App. C option motion=6d: "6D motion for Regress
+    Contact Location")."""
+    return (3 if cfg.algo.contact_mode == "regress" else 0) + cfg.action.layout.param_dims[0]
 
 
 def env_action_mode(cfg: Config) -> str:

@@ -85,3 +85,36 @@ def test_cli_trains_a_drake_variant_with_env_opt_motion_6d(tmp_path, tiny_cfg):
     rc = cli.main(["run", "--checkpoint", str(latest), "--episodes", "1", "--max-steps", "2", "--device", "cpu",
                    "--out", str(tmp_path / "run_out")])
     assert rc == 0 and (tmp_path / "run_out" / "run_results.json").exists()
+
+
+def test_regress_contact_location_takes_6d_motion(tmp_path, tiny_cfg):
+    """App. C's "6D motion for Regress Contact Location": the baseline's action is location 3 +
+    motion 6, the env's regress action space and command follow, and a short Drake run trains."""
+    from hacman_drake.envs import action_modes as modes, make_env
+    from hacman_drake.envs.spaces import ActionLayout, InvalidActionError
+    from hacman_drake.learning.configs import save_config
+    from hacman_drake.learning.continuous_td3 import action_dim
+    from hacman_drake.learning.replay_buffer import ReplayBuffer
+
+    cfg = apply_overrides(tiny_cfg, ["algo.contact_mode=regress", "action.motion=6d"])
+    assert action_dim(cfg) == 9
+    with pytest.raises(ValueError, match="one primitive"):
+        apply_overrides(tiny_cfg, ["algo.contact_mode=regress", "action.contact_offset=true"])
+    env = make_env("single-6d", seed=0, action_mode="regress", motion="6d")
+    assert env.action_space["motion"].shape == (6,) and env.action_space["location"].shape == (3,)
+    obs, _ = env.reset(seed=1)
+    cmd = modes.command_for("regress", {"location": np.zeros(3), "motion": np.r_[np.zeros(5), 1.0]}, obs, 1,
+                            ActionLayout(motion="6d"))
+    assert cmd.motion.shape == (6,) and cmd.precontact_offset > 0
+    with pytest.raises(InvalidActionError, match="6 finite numbers"):
+        env.step({"location": np.zeros(3, np.float32), "motion": np.zeros(3, np.float32)})
+    env.close()
+    save_config(apply_overrides(tiny_cfg, ["algo.initial_steps=4", "algo.batch_size=4", "train.eval_every=1000"]),
+                tmp_path / "tiny.yaml")
+    out = tmp_path / "run"
+    assert cli.main(["train", "--variant", "single-6d", "--ablation", "regress-location", "--env-opt", "motion=6d",
+                     "--steps", "6", "--workers", "1", "--out", str(out), "--config", str(tmp_path / "tiny.yaml"),
+                     "--in-process", "--no-progress", "--device", "cpu"]) == 0
+    latest = out / "checkpoints" / json.loads((out / "checkpoints" / "latest.json").read_text())["path"]
+    assert ReplayBuffer.load(str(latest / "buffer.npz")).motion.shape[1] == 9
+    assert json.loads((latest / "meta.json").read_text())["env_overrides"]["motion"] == "6d"
