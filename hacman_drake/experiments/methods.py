@@ -25,7 +25,7 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("no-location-state", "No Contact Location (State)", "5", "no-location-state"),
     Method("no-location", "No Contact Location (Point Cloud)", "5", "no-location"),
     Method("regress-location-state", "Regress Contact Location (State)", "5", "regress-location-state"),
-    Method("regress-location", "Regress Contact Location (Point Cloud)", "5", "regress-location"),
+    Method("regress-location", "Regress Contact Location (Point Cloud)", "5C", "regress-location"),
     Method("global-query", "Global Feature + Query Location", "5", "global-query"),
     Method("random-location", "Random Location", "6", "random-location"),
     Method("greedy", "Greedy", "6", "greedy"),
@@ -36,6 +36,7 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("6d-contact", "+ 6D Contact", "C", "6d-contact"),
     Method("contact-offset", "+ Contact Offset", "C", "contact-offset"),
     Method("push-poke", "Push + Poke", "C", "push-poke"),
+    Method("regress-location-6d-motion", "Regress Contact Location + 6D Motion", "C", "regress-location-6d-motion"),
 )}
 
 # The paper's rows (Tables 5 and 6), in its order; other variants (e.g. toy ones) follow.

@@ -47,8 +47,8 @@ def add_parser(subparsers) -> None:
     t.add_argument("--ablation", default=None,
                    help="method other than HACMan: greedy | random-location | no-actor-map | goal-pc | goal-transform "
                         "| global-query | regress-location | regress-location-state | no-location | no-location-state "
-                        "| 6d-motion | 6d-contact | contact-offset | push-poke (configs.ABLATIONS; the baselines set the "
-                        "env's action mode and state observation themselves)")
+                        "| 6d-motion | 6d-contact | contact-offset | push-poke | regress-location-6d-motion (configs.ABLATIONS; "
+                        "the baselines set the env's action mode and state observation themselves)")
     t.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="make_env override, e.g. motion=6d, contact=6d, contact_offset=true, primitives=[push,poke]")
     t.add_argument("--max-steps", type=positive_int, default=None,

@@ -293,6 +293,8 @@ ABLATIONS: dict[str, list[str]] = {
     "6d-contact": ["action.contact=6d"],
     "contact-offset": ["action.contact_offset=true"],
     "push-poke": ["action.primitives=[push, poke]"],
+    "regress-location-6d-motion": ["algo.contact_mode=regress", "algo.policy_delay=8", "algo.target_update_every=4",
+                                   "action.motion=6d"],
     "regress-location": ["algo.contact_mode=regress", "algo.policy_delay=8", "algo.target_update_every=4"],
     "regress-location-state": ["algo.contact_mode=regress", "obs.input=state"],
     "no-location": ["algo.contact_mode=none", "algo.policy_delay=8", "algo.target_update_every=4",

@@ -133,7 +133,8 @@ def test_appendix_c_grids_build_and_tabulate(tmp_path):
     motion.check_methods_build()
     widths = {m: apply_overrides(named_config("paper"), ABLATIONS.get(METHODS[m].ablation, [])).action.layout.motion_dim
               for m in motion.methods}
-    assert widths == {"hacman": 3, "6d-motion": 6, "6d-contact": 6, "contact-offset": 6, "push-poke": 3}
+    assert widths == {"hacman": 3, "6d-motion": 6, "6d-contact": 6, "contact-offset": 6, "push-poke": 3,
+                      "regress-location": 3, "regress-location-6d-motion": 6}
     assert load_grid(root / "paper_appendix_c_longer_episodes.yaml").env_opts == {"max_steps": 30}
     load_grid(root / "appendix_c_single_6d_reduced.yaml").check_methods_build()
     grid = Grid(**{**TINY, "methods": ["hacman", "6d-motion"]})
