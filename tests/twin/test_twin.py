@@ -367,3 +367,25 @@ def test_6d_contact_and_6d_motion_combine_in_both_engines(cube):
         assert angle(gimbal_to_matrix(q_contact[3:]) @ zyx_to_matrix([0.0, -0.25 * np.pi, 0.0]).T) < 2.0
         roll = angle(gimbal_to_matrix(q_end[3:]) @ gimbal_to_matrix(q_contact[3:]).T)
         assert abs(roll - np.degrees(3 * cfg.rotation_scale)) < 9.0, (cls.__name__, roll)
+
+
+def test_poke_strikes_the_cube_along_the_normal_in_both_engines(cube):
+    """The poke runs in the twin too: both engines move the cube along the inward normal, further
+    for a stronger strike. (They disagree on how far: measured 1.6 / 5.6 cm in Drake and 2.2 /
+    11.5 cm in MuJoCo at strength -1 / +1; a 0.9 m/s strike's slide is where the two contact models
+    part, unlike the slow push, which agrees within 5 mm.)"""
+    cfg = PrimitiveConfig(primitives=("push", "poke"))
+    for cls in (DrakeBackend, MujocoBackend):
+        b = cls(Scenario(), PerceptionConfig(), cfg, 0.25)
+        b.load_object(cube)
+        moved = []
+        for strength in (-1.0, 1.0):
+            b.reset(_pose((0.0, 0.0, CUBE_HALF)), 0)
+            x0 = b.object_pose()[:3, 3]
+            out = b.execute(PrimitiveCommand(1, np.array([-0.03, 0.0, 0.03]), np.array([-1.0, 0.0, 0.0]),
+                                             np.array([strength]), primitive=1))
+            assert out.executed
+            d = b.object_pose()[:3, 3] - x0
+            assert abs(d[1]) < 3e-3 and abs(d[2]) < 3e-3
+            moved.append(d[0])
+        assert 0.01 < moved[0] < moved[1] - 0.02, (cls.__name__, moved)
