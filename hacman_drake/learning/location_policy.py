@@ -122,6 +122,7 @@ class HybridPolicy:
         k = int(extra["learner_point"][0])
         kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
         q_k, motion_k = extra["q_map"][0, :kept], extra["motion_map"][0, :kept]
+        best = None
         if q_k.ndim == 2:  # several primitives: show each point's best valid primitive
             q_k = np.where(lobs["primitive_valid"][:kept] > 0.5, q_k, -np.inf)
             best = q_k.argmax(1)
@@ -129,5 +130,5 @@ class HybridPolicy:
         critic_map = CriticMap(
             points_k3=obs["points"][lobs["index"][:kept]], object_mask_k=lobs["object_mask"][:kept],
             q_k=q_k, motion_k3=motion_k,
-            chosen=k, chosen_env_index=int(action["point"]), observation=obs)
+            chosen=k, chosen_env_index=int(action["point"]), observation=obs, primitive_k=best, layout=self.layout)
         return Decision(action, critic_map)

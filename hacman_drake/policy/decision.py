@@ -7,7 +7,7 @@ is the env's observation dict (points, normals, flow, object_mask, valid).
 from __future__ import annotations
 
 import dataclasses as dc
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -27,6 +27,14 @@ class CriticMap:
     chosen: int
     chosen_env_index: int
     observation: dict[str, np.ndarray]
+    # With a primitive library: each point's shown primitive (its best valid one) and the action
+    # layout (envs/spaces.ActionLayout) that says how to read the motion and name the primitives.
+    primitive_k: np.ndarray | None = None
+    layout: Any = None
+
+    @property
+    def chosen_primitive(self) -> int:
+        return 0 if self.primitive_k is None else int(self.primitive_k[self.chosen])
 
     @property
     def chosen_point(self) -> np.ndarray:

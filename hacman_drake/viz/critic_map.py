@@ -28,16 +28,55 @@ def _object_view(critic_map: CriticMap):
     return P, Q, M, critic_map.chosen_point, critic_map.chosen_motion[:3], goal
 
 
+MARKERS = ("o", "^", "s", "D", "v")  # one per primitive of the library, in its order
+
+
+def planned_path(critic_map: CriticMap) -> tuple[np.ndarray, str] | None:
+    """(the gripper's planned path: pre-contact, then each segment's end (m, 3); the primitive's name)
+    for the decision, from the chosen primitive's own plan (control/primitives.py): the primitive's
+    visualisation. None without an action layout (policies that do not say how to read their motion)."""
+    layout = critic_map.layout
+    if layout is None:
+        return None
+    from hacman_drake.control.primitive import PrimitiveConfig
+    from hacman_drake.control.primitives import configure, make_library
+    from hacman_drake.envs.action_modes import command_for
+
+    k = critic_map.chosen_primitive
+    action = {"point": critic_map.chosen_env_index, "motion": np.clip(critic_map.chosen_motion, -1.0, 1.0)}
+    if layout.num_primitives > 1:
+        action["primitive"] = k
+    cmd = command_for("point", action, critic_map.observation, 0, layout)
+    primitive = make_library(configure(PrimitiveConfig(), layout))[k]
+    normal = np.asarray(cmd.normal_W, float) / max(np.linalg.norm(cmd.normal_W), 1e-9)
+    plan = primitive.plan(np.asarray(cmd.contact_W, float), normal, np.asarray(cmd.motion, float)[:primitive.param_dim])
+    return np.array([plan.precontact[:3], *(seg.end[:3] for seg in plan.segments)]), primitive.name
+
+
 def plot_critic_map(critic_map: CriticMap, path: str | Path, title: str = "") -> Path:
     P, Q, _, chosen, motion, goal = _object_view(critic_map)
+    obj = critic_map.object_mask_k > 0.5
+    prims = None if critic_map.primitive_k is None else critic_map.primitive_k[obj]
+    names = critic_map.layout.primitives if critic_map.layout is not None else ("push",)
+    planned = planned_path(critic_map)
     fig = plt.figure(figsize=(11, 5))
     for k, (elev, azim) in enumerate(((30, -60), (88, -90))):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=Q, cmap="viridis", s=8)
+        if prims is None:
+            sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=Q, cmap="viridis", s=8)
+        else:  # a marker per point's best valid primitive, one colour scale for all
+            for j, name in enumerate(names):
+                m = prims == j
+                sc = ax.scatter(P[m, 0], P[m, 1], P[m, 2], c=Q[m], cmap="viridis", vmin=Q.min(), vmax=Q.max(), s=10,
+                                marker=MARKERS[j % len(MARKERS)], label=f"best: {name}")
         ax.scatter(goal[:, 0], goal[:, 1], goal[:, 2], c="tab:green", s=2, alpha=0.3, label="goal")
         ax.scatter(*chosen, c="red", s=80, marker="*", label="chosen contact")
-        d = ACTION_SPAN_M * motion
-        ax.quiver(*chosen, *d, color="red", linewidth=2, arrow_length_ratio=0.2, label="push")
+        if planned is not None and (prims is not None or planned[1] != "push"):
+            path3 = planned[0]
+            ax.plot(path3[:, 0], path3[:, 1], path3[:, 2], color="red", linewidth=2, label=f"{planned[1]} (planned)")
+        else:
+            d = ACTION_SPAN_M * motion
+            ax.quiver(*chosen, *d, color="red", linewidth=2, arrow_length_ratio=0.2, label="push")
         ax.view_init(elev=elev, azim=azim)
         ax.set_box_aspect((1, 1, 0.5))
         ax.set_xlabel("x [m]")

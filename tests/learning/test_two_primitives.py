@@ -103,3 +103,26 @@ def test_toy_refuses_options_it_has_no_model_for():
     with pytest.raises(ValueError, match="needs a Drake variant"):
         make_env("toy-planar", motion="6d")
     assert make_env("toy-planar", motion="3d").action_space["motion"].shape == (3,)
+
+
+def test_critic_map_shows_each_points_primitive_and_the_chosen_plan(tmp_path, tiny_cfg):
+    """The primitive's visualisation: its planned path from its own plan (a poke strikes along the
+    inward normal), and the critic map marks each point's best valid primitive."""
+    from hacman_drake.control.primitive import PrimitiveConfig
+    from hacman_drake.viz.critic_map import planned_path, plot_critic_map
+
+    cfg = apply_overrides(tiny_cfg, ["action.primitives=[push, poke]"])
+    agent = HybridTD3(cfg, "cpu", seed=0)
+    with torch.no_grad():  # poke preferred wherever it is valid
+        agent.critic.q1s[1][-1].bias.fill_(100.0)
+    policy = HybridPolicy.from_config(agent, cfg)
+    env_obs, _ = _learner_obs(cfg, n=1)
+    cmap = policy.decide(env_obs[0]).critic_map
+    obj = cmap.object_mask_k > 0.5
+    assert cmap.chosen_primitive == 1 and set(np.unique(cmap.primitive_k[obj])) <= {0, 1}
+    path, name = planned_path(cmap)
+    n = cmap.observation["normals"][cmap.chosen_env_index]
+    depth = PrimitiveConfig().poke_distance * (1.0 + 0.5 * float(np.clip(cmap.chosen_motion[0], -1, 1)))
+    assert name == "poke" and len(path) == 4  # pre-contact, contact, strike end, retreat
+    np.testing.assert_allclose(path[2] - path[1], -depth * n, atol=1e-6)
+    assert plot_critic_map(cmap, tmp_path / "cmap.png").stat().st_size > 10_000
