@@ -197,6 +197,15 @@ def run_eval(args: argparse.Namespace) -> int:
         return _fail("eval", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     overrides = dict(meta.get("env_overrides") or {})
     overrides.update(_kv(args.env_opt))
+    from hacman_drake.learning.configs import sync_action
+
+    try:  # the env must take the actions the networks were sized for (App. C options, primitives)
+        synced, overrides = sync_action(cfg, overrides)
+    except ValueError as err:
+        return _fail("eval", f"--env-opt: {err}")
+    if synced.action != cfg.action:
+        return _fail("eval", f"the checkpoint was trained with action layout {cfg.action.layout}; --env-opt "
+                             f"asks for {synced.action.layout}")
     try:
         overrides = env_options(cfg, overrides)  # a baseline's action mode (and state observation)
     except ValueError as err:

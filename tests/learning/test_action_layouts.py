@@ -75,6 +75,9 @@ def test_cli_trains_a_drake_variant_with_env_opt_motion_6d(tmp_path, tiny_cfg):
     rc = cli.main(["eval", "--checkpoint", str(out), "--episodes", "1", "--max-steps", "1", "--workers", "1",
                    "--in-process", "--out", str(tmp_path / "ev"), "--device", "cpu"])
     assert rc == 0
+    # an env that would take other actions than the networks give is refused before any episode
+    assert cli.main(["eval", "--checkpoint", str(out), "--episodes", "1", "--env-opt", "motion=3d", "--in-process",
+                     "--out", str(tmp_path / "ev2"), "--device", "cpu"]) == 2
     # the Drake policy system runs it too, with an executor built for 6-D motion
     from hacman_drake.policy.checkpoint_policy import load_greedy_policy
     from hacman_drake.task.diagram import MakeTaskDiagram
