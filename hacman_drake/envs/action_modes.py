@@ -11,9 +11,9 @@
 
 The bounding box is the axis-aligned box of the observed object points in the world frame (what
 a real setup sees too). Written once here; the Drake env, its MuJoCo twin and the toy call it.
-The baselines take the push's App. C options too (D = 6 with motion="6d": the paper's "6D motion
-for Regress Contact Location"; regress also takes contact="6d"); they have no point to offset and
-one primitive.
+Regress takes the push's App. C options too (D = 6 with motion="6d": the paper's "6D motion for
+Regress Contact Location"; and contact="6d"); delta takes none; neither has a point to offset or
+more than one primitive.
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ def check_layout(mode: str, layout: ActionLayout) -> None:
                          "contact_offset")
     if mode == "delta" and layout.contact != "point":
         raise ValueError("action_mode=delta has no contact to orient: contact=6d needs action_mode point or regress")
+    if mode == "delta" and layout.motion != "3d":  # each delta plan starts from the fingers-down orientation
+        raise ValueError("action_mode=delta takes motion=3d only (6-D motion is built for point and regress)")
 
 
 def mode_action_space(mode: str, point_space: gym.spaces.Dict, layout: ActionLayout | None = None) -> gym.spaces.Dict:

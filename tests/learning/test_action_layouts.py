@@ -103,6 +103,10 @@ def test_regress_contact_location_takes_6d_motion(tmp_path, tiny_cfg):
     assert action_dim(cfg) == 9
     with pytest.raises(ValueError, match="one primitive"):
         apply_overrides(tiny_cfg, ["algo.contact_mode=regress", "action.contact_offset=true"])
+    with pytest.raises(ValueError, match="motion=3d only"):  # No Contact Location's delta motions stay 3-D
+        apply_overrides(tiny_cfg, ["algo.contact_mode=none", "action.motion=6d"])
+    with pytest.raises(ValueError, match="motion=3d only"):
+        make_env("single-6d", action_mode="delta", motion="6d")
     env = make_env("single-6d", seed=0, action_mode="regress", motion="6d")
     assert env.action_space["motion"].shape == (6,) and env.action_space["location"].shape == (3,)
     obs, _ = env.reset(seed=1)
