@@ -371,8 +371,8 @@ def test_6d_contact_and_6d_motion_combine_in_both_engines(cube):
 
 def test_poke_strikes_the_cube_along_the_normal_in_both_engines(cube):
     """The poke runs in the twin too: both engines move the cube along the inward normal, further
-    for a stronger strike. (They disagree on how far: measured 1.6 / 5.6 cm in Drake and 2.2 /
-    11.5 cm in MuJoCo at strength -1 / +1; a 0.9 m/s strike's slide is where the two contact models
+    for a stronger strike. (They disagree on how far: measured 1.6 / 5.6 cm in Drake and 2.3 /
+    10.7 cm in MuJoCo at strength -1 / +1; a 0.9 m/s strike's slide is where the two contact models
     part, unlike the slow push, which agrees within 5 mm.)"""
     cfg = PrimitiveConfig(primitives=("push", "poke"))
     for cls in (DrakeBackend, MujocoBackend):
