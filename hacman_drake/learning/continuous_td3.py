@@ -11,17 +11,15 @@ from HybridTD3, so the two learners differ only in their networks and losses.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from hacman_drake.envs.action_modes import state_dim as env_state_dim
 from hacman_drake.learning.configs import Config
-from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3, _grad_norm
+from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3
 from hacman_drake.learning.networks import IN_FEATURES, ObsBatch, autocast
 from hacman_drake.learning.pointnet2 import PointNet2Cls, mlp
 
@@ -118,20 +116,9 @@ class ContinuousTD3(HybridTD3):
     """TD3 with GlobalActor / GlobalCritic; `update` takes a Batch whose obs are GlobalObs and whose
     motion_b3 holds the whole action (B, A)."""
 
-    def __init__(self, cfg: Config, device: torch.device | str = "cpu", seed: int = 0):
-        self.cfg = cfg
-        self.device = torch.device(device)
-        torch.manual_seed(seed)
-        self.action_dim = action_dim(cfg)
-        self.actor = GlobalActor(cfg, self.action_dim).to(self.device)
-        self.critic = GlobalCritic(cfg, self.action_dim).to(self.device)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.algo.lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.algo.lr)
-        self.gen = torch.Generator(device=self.device).manual_seed(seed + 1)
-        self.critic_updates = 0
-        self.actor_updates = 0
+    def _networks(self) -> tuple[nn.Module, nn.Module]:
+        self.action_dim = action_dim(self.cfg)
+        return GlobalActor(self.cfg, self.action_dim), GlobalCritic(self.cfg, self.action_dim)
 
     @torch.no_grad()
     def act_values(self, obs: GlobalObs) -> tuple[torch.Tensor, torch.Tensor]:
@@ -142,46 +129,21 @@ class ContinuousTD3(HybridTD3):
     def point_values(self, obs):  # the hybrid learner's per-point maps do not exist here
         raise TypeError("a global-feature learner has no per-point maps; use act_values")
 
-    def update(self, batch: Batch) -> dict[str, float]:
+    def _target(self, batch: Batch) -> torch.Tensor:
+        """Clipped double-Q with target policy smoothing."""
         a = self.cfg.algo
-        with torch.no_grad():
-            a_next = self.actor_target(batch.next_obs)
-            noise = torch.randn(a_next.shape, generator=self.gen, device=self.device) * a.target_noise
-            a_next = (a_next + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
-            q1n, q2n = self.critic_target.q(self.critic_target.features(batch.next_obs), a_next)
-            y_b = batch.reward_b + a.gamma * (1.0 - batch.terminated_b.float()) * torch.minimum(q1n, q2n)
-            y_b = y_b.clamp(a.q_clamp[0], a.q_clamp[1])
-        q1_b, q2_b = self.critic.q(self.critic.features(batch.obs), batch.motion_b3)
-        critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        critic_gn = _grad_norm(self.critic.parameters())
-        if a.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), a.grad_clip)
-        self.critic_opt.step()
-        self.critic_updates += 1
-        out = {"critic_loss": float(critic_loss.detach()), "q_mean": float(q1_b.detach().mean()),
-               "target_mean": float(y_b.mean()), "critic_grad_norm": critic_gn}
-        if self.critic_updates % a.policy_delay == 0:
-            out.update(self._actor_step(batch.obs))
-        if self.critic_updates % (a.target_update_every or a.policy_delay) == 0:
-            self._soft_update()
-        return out
+        a_next = self._smoothed(self.actor_target(batch.next_obs))
+        q1n, q2n = self.critic_target.q(self.critic_target.features(batch.next_obs), a_next)
+        y_b = batch.reward_b + a.gamma * (1.0 - batch.terminated_b.float()) * torch.minimum(q1n, q2n)
+        return y_b.clamp(a.q_clamp[0], a.q_clamp[1])
 
-    def _actor_step(self, obs: GlobalObs) -> dict[str, float]:
-        a = self.cfg.algo
+    def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.critic.q(self.critic.features(batch.obs), batch.motion_b3)
+
+    def _actor_loss(self, obs: GlobalObs) -> torch.Tensor:
         with torch.no_grad():  # the critic's feature does not depend on the actor
             g_bd = self.critic.features(obs)
-        loss = -self.critic.q1_only(g_bd, self.actor(obs)).mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        gn = _grad_norm(self.actor.parameters())
-        if a.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), a.grad_clip)
-        self.actor_opt.step()
-        self.critic.zero_grad(set_to_none=True)  # the actor pass left grads on the Q head
-        self.actor_updates += 1
-        return {"actor_loss": float(loss.detach()), "actor_grad_norm": gn}
+        return -self.critic.q1_only(g_bd, self.actor(obs)).mean()
 
 
 def to_batch(s: dict, cfg: Config, device: torch.device) -> Batch:

@@ -66,15 +66,18 @@ def _grad_norm(params) -> float:
 
 
 class HybridTD3:
-    """Owns actor/critic maps, their targets and optimisers; `update` does one critic step (+ delayed actor)."""
+    """Owns actor/critic maps, their targets and optimisers; `update` does one critic step (+ delayed actor).
+
+    The TD3 skeleton (targets, schedule, optimiser steps, soft update, state) is here once; a learner
+    with other networks (continuous_td3.ContinuousTD3, the baselines') overrides `_networks`,
+    `_target`, `_critic_q` and `_actor_loss`.
+    """
 
     def __init__(self, cfg: Config, device: torch.device | str = "cpu", seed: int = 0):
         self.cfg = cfg
         self.device = torch.device(device)
         torch.manual_seed(seed)
-        width = GOAL_ENCODINGS[cfg.obs.goal_encoding]
-        self.actor = ActorMap(cfg.network, width).to(self.device)
-        self.critic = CriticMap(cfg.network, width).to(self.device)
+        self.actor, self.critic = (net.to(self.device) for net in self._networks())
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.algo.lr)
@@ -82,6 +85,10 @@ class HybridTD3:
         self.gen = torch.Generator(device=self.device).manual_seed(seed + 1)
         self.critic_updates = 0
         self.actor_updates = 0
+
+    def _networks(self) -> tuple[torch.nn.Module, torch.nn.Module]:
+        width = GOAL_ENCODINGS[self.cfg.obs.goal_encoding]
+        return ActorMap(self.cfg.network, width), CriticMap(self.cfg.network, width)
 
     # ------------------------------------------------------------------ acting
     @torch.no_grad()
@@ -92,26 +99,39 @@ class HybridTD3:
         return obs.to_full(q1_bc), obs.to_full(motion_bc3)
 
     # ------------------------------------------------------------------ learning
+    def _smoothed(self, action: torch.Tensor) -> torch.Tensor:
+        """TD3's target policy smoothing: clipped Gaussian noise, then back into [-1, 1]."""
+        a = self.cfg.algo
+        noise = torch.randn(action.shape, generator=self.gen, device=self.device) * a.target_noise
+        return (action + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
+
+    def _target(self, batch: Batch) -> torch.Tensor:
+        """y_b, under no_grad: the location policy's expectation over the next state's points."""
+        a, nxt = self.cfg.algo, batch.next_obs
+        m_next = self._smoothed(self.actor_target(nxt.x_bnc, nxt.plan))
+        q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
+        return hybrid_target(q1n, q2n, nxt.candidates_bc, batch.reward_b, batch.terminated_b,
+                             a.gamma, a.beta, a.q_clamp, a.location_policy)
+
+    def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
+        # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone
+        f_bc = self.critic.features(batch.obs.x_bnc, batch.obs.plan, batch.point_b.view(-1, 1))[:, 0]
+        return self.critic.q(f_bc, batch.motion_b3)
+
+    def _actor_loss(self, obs: ObsBatch) -> torch.Tensor:
+        a = self.cfg.algo
+        with torch.no_grad():  # critic features do not depend on the actor
+            f_bnc = self.critic.features(obs.x_bnc, obs.plan)
+        q1_bn = self.critic.q1_only(f_bnc, self.actor(obs.x_bnc, obs.plan))
+        return hybrid_actor_loss(q1_bn, obs.candidates_bc, a.beta, a.location_policy)
+
     def update(self, batch: Batch) -> dict[str, float]:
         a = self.cfg.algo
         with torch.no_grad():
-            nxt = batch.next_obs
-            m_next = self.actor_target(nxt.x_bnc, nxt.plan)
-            noise = (torch.randn(m_next.shape, generator=self.gen, device=self.device) * a.target_noise)
-            m_next = (m_next + noise.clamp(-a.target_noise_clip, a.target_noise_clip)).clamp(-1.0, 1.0)
-            q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
-            y_b = hybrid_target(q1n, q2n, nxt.candidates_bc, batch.reward_b, batch.terminated_b,
-                                a.gamma, a.beta, a.q_clamp, a.location_policy)
-        # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone
-        f_bc = self.critic.features(batch.obs.x_bnc, batch.obs.plan, batch.point_b.view(-1, 1))[:, 0]
-        q1_b, q2_b = self.critic.q(f_bc, batch.motion_b3)
+            y_b = self._target(batch)
+        q1_b, q2_b = self._critic_q(batch)
         critic_loss = F.mse_loss(q1_b, y_b) + F.mse_loss(q2_b, y_b)
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        critic_gn = _grad_norm(self.critic.parameters())
-        if a.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), a.grad_clip)
-        self.critic_opt.step()
+        critic_gn = self._optimise(self.critic_opt, self.critic, critic_loss)
         self.critic_updates += 1
         out = {"critic_loss": float(critic_loss.detach()), "q_mean": float(q1_b.detach().mean()),
                "target_mean": float(y_b.mean()),
@@ -122,22 +142,22 @@ class HybridTD3:
             self._soft_update()
         return out
 
-    def _actor_step(self, obs: ObsBatch) -> dict[str, float]:
-        a = self.cfg.algo
-        with torch.no_grad():  # critic features do not depend on the actor
-            f_bnc = self.critic.features(obs.x_bnc, obs.plan)
-        motion_bn3 = self.actor(obs.x_bnc, obs.plan)
-        q1_bn = self.critic.q1_only(f_bnc, motion_bn3)
-        loss = hybrid_actor_loss(q1_bn, obs.candidates_bc, a.beta, a.location_policy)
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        gn = _grad_norm(self.actor.parameters())
-        if a.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), a.grad_clip)
-        self.actor_opt.step()
+    def _actor_step(self, obs) -> dict[str, float]:
+        loss = self._actor_loss(obs)
+        gn = self._optimise(self.actor_opt, self.actor, loss)
         self.critic.zero_grad(set_to_none=True)  # the actor pass left grads on the Q head
         self.actor_updates += 1
         return {"actor_loss": float(loss.detach()), "actor_grad_norm": gn}
+
+    def _optimise(self, opt: torch.optim.Optimizer, net: torch.nn.Module, loss: torch.Tensor) -> float:
+        """One optimiser step on `loss`; returns the gradient norm before any clipping."""
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        gn = _grad_norm(net.parameters())
+        if self.cfg.algo.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(net.parameters(), self.cfg.algo.grad_clip)
+        opt.step()
+        return gn
 
     @torch.no_grad()
     def _soft_update(self) -> None:
