@@ -7,25 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-import yaml
 
-from hacman_drake.cli_args import RUNS_DIR, check_out_dir, out_dir, positive_float, positive_int
+from hacman_drake.cli_args import RUNS_DIR, check_out_dir, env_opts, out_dir, positive_float, positive_int
 
 
 def _default_device() -> str:
     import torch
 
     return "cuda" if torch.cuda.is_available() else "cpu"
-
-
-def _kv(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise SystemExit(f"--env-opt {item!r} must look like key=value")
-        k, v = item.split("=", 1)
-        out[k] = yaml.safe_load(v)
-    return out
 
 
 def add_parser(subparsers) -> None:
@@ -104,7 +93,7 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
     if rec["variant"] is None or rec["seed"] is None:
         return rec, f"the latest checkpoint in {out} does not record its variant and seed; cannot resume safely"
     given = {"--variant": (args.variant, rec["variant"]), "--seed": (args.seed, rec["seed"]),
-             "--env-opt": (_kv(args.env_opt) if args.env_opt else None, rec["env_overrides"])}
+             "--env-opt": (env_opts(args.env_opt) if args.env_opt else None, rec["env_overrides"])}
     for flag, (value, recorded) in given.items():
         if value is not None and value != recorded:
             return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
@@ -149,7 +138,7 @@ def run_train(args: argparse.Namespace) -> int:
             cfg = apply_overrides(_load_cfg(args.config, device), ABLATIONS.get(args.ablation, []) + args.set)
         except (ValueError, KeyError, OSError) as err:
             return _fail("train", str(err))
-        variant, seed, env_overrides = args.variant or "single-planar", args.seed or 0, _kv(args.env_opt)
+        variant, seed, env_overrides = args.variant or "single-planar", args.seed or 0, env_opts(args.env_opt)
     if variant not in VARIANTS:
         return _fail("train", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     opts = RunOptions(variant=variant, out_dir=out, seed=seed, device=device, total_steps=args.steps,
@@ -188,7 +177,7 @@ def run_eval(args: argparse.Namespace) -> int:
     if variant not in VARIANTS:
         return _fail("eval", f"unknown variant {variant!r}; known: {sorted(VARIANTS)}")
     overrides = dict(meta.get("env_overrides") or {})
-    overrides.update(_kv(args.env_opt))
+    overrides.update(env_opts(args.env_opt))
     try:
         overrides = env_options(cfg, overrides)  # a baseline's action mode (and state observation)
     except ValueError as err:
