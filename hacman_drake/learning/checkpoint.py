@@ -112,13 +112,17 @@ def remove_stale_temporaries(ckpt_root: str | Path) -> list[Path]:
 
 
 def resolve(path: str | Path, prefer: str = "best") -> Path:
-    """A checkpoint folder from: the folder, its weights.pt, a run folder, or its checkpoints/ folder."""
+    """A checkpoint folder from: the folder, its weights.pt, a run folder, or its checkpoints/ folder.
+
+    A shipped folder may hold both its weights (weights.pt, what `eval` loads) and the run's
+    checkpoints/ (what `train --resume` continues): prefer="latest" takes the run's latest.
+    """
     p = Path(path)
     if not p.exists():
         raise CheckpointError(f"checkpoint {str(p)!r} does not exist")
     if p.is_file():
         p = p.parent
-    if (p / "weights.pt").exists():
+    if (p / "weights.pt").exists() and not (prefer == "latest" and (p / "checkpoints" / "latest.json").exists()):
         return p
     order = ["best.json", "latest.json"] if prefer == "best" else ["latest.json", "best.json"]
     for root in (p / "checkpoints", p):

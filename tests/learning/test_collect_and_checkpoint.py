@@ -134,3 +134,15 @@ def test_checkpoint_configs_written_before_overlap_existed_stay_sequential():
     del data["train"]["overlap_collection"]
     assert config_from_dict(data, complete=True).train.overlap_collection is False  # how it was trained
     assert config_from_dict(data).train.overlap_collection is True  # a user's partial YAML: today's default
+
+
+def test_a_shipped_folder_evaluates_its_weights_and_resumes_its_run(tmp_path):
+    """models/checkpoints/<variant>/ holds weights.pt (what eval loads) beside checkpoints/ (what
+    train --resume continues); each command finds its own."""
+    ship = tmp_path / "ship"
+    (ship / "checkpoints" / "ckpt-000000100").mkdir(parents=True)
+    (ship / "checkpoints" / "ckpt-000000100" / "weights.pt").write_bytes(b"")
+    (ship / "checkpoints" / "latest.json").write_text(json.dumps({"path": "ckpt-000000100", "step": 100}))
+    (ship / "weights.pt").write_bytes(b"")
+    assert ckpt.resolve(ship) == ship
+    assert ckpt.resolve(ship, prefer="latest") == ship / "checkpoints" / "ckpt-000000100"
