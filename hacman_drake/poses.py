@@ -8,13 +8,16 @@ from __future__ import annotations
 import numpy as np
 
 
+def _axis_rotations(x: float, y: float, z: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rx(x), Ry(y), Rz(z): the elementary rotations both Euler conventions below compose."""
+    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
+    return (np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]]), np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]),
+            np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]))
+
+
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
     """SDFormat's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    Rx, Ry, Rz = _axis_rotations(*rpy)
     return Rz @ Ry @ Rx
 
 
@@ -85,11 +88,7 @@ def _wrap_near(angle: float, near: float) -> float:
 
 def gimbal_to_matrix(q: np.ndarray) -> np.ndarray:
     """The gripper's serial roll-pitch-yaw joints (x, then the new y, then the new z): R = Rx(a) Ry(b) Rz(c)."""
-    a, b, c = q
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
-    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    Rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    Rx, Ry, Rz = _axis_rotations(*q)
     return Rx @ Ry @ Rz
 
 

@@ -21,6 +21,7 @@ from hacman_drake.control.primitive import Phase
 from hacman_drake.envs import action_modes as modes
 from hacman_drake.envs.pose_alignment import PoseAlignmentConfig
 from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of
+from hacman_drake.poses import turn_over_deg
 from hacman_drake.scenario import Scenario
 from hacman_drake.station.parking import parking_pose
 from hacman_drake.task import rules
@@ -43,7 +44,7 @@ class EpisodeResult:
     true_goal_distance: float
     critic_maps: list  # one CriticMap per decision (None for policies without one)
     observations: list  # the observation (dict, with flow) each decision saw
-    tilt_deg: list = dc.field(default_factory=list)  # per decision: how far the object's up axis turned
+    tilt_deg: list = dc.field(default_factory=list)  # per decision: how far the object turned over (poses.turn_over_deg)
 
     @property
     def max_tilt_deg(self) -> float:
@@ -138,9 +139,9 @@ class PolicyRunner:
                 if keep_frames:  # the observation the decision was made on
                     frames.append(cmap.observation if cmap is not None else
                                   task.diagram.GetOutputPort("observation_with_flow").Eval(root).as_dict())
-                up_before = world.object_pose()[:3, 2].copy()
+                R_before = world.object_pose()[:3, :3].copy()
                 outcome = drive_until_idle(world)
-                tilts.append(_angle_deg(up_before, world.object_pose()[:3, 2]))
+                tilts.append(turn_over_deg(R_before, world.object_pose()[:3, :3]))
             except SimulationError:
                 failure = "simulation_error"
                 break
@@ -158,6 +159,3 @@ class PolicyRunner:
         return EpisodeResult(episode.spec.name, episode.spec.category, steps, success, distance, failure, executed,
                              true_success, truth.distance, maps, frames, tilts)
 
-
-def _angle_deg(u: np.ndarray, v: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(np.dot(u, v), -1.0, 1.0))))

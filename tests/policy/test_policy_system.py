@@ -48,16 +48,18 @@ def test_scripted_policy_closes_the_loop_inside_the_simulator():
         assert len(res.tilt_deg) == res.steps and res.max_tilt_deg < 10.0
 
 
-def test_tilt_is_the_turn_of_the_objects_up_axis():
+def test_tilt_counts_turning_over_not_spinning():
+    """run's tilt is poses.turn_over_deg: a tip onto a side face is 90 deg; a spin about the vertical
+    is 0, also for a cube already lying on its side (its own z axis then sweeps the table)."""
     from pydrake.math import RollPitchYaw, RotationMatrix
 
-    from hacman_drake.policy.run_loop import _angle_deg
+    from hacman_drake.poses import turn_over_deg
 
-    up = np.array([0.0, 0.0, 1.0])
-    tipped = RotationMatrix(RollPitchYaw(0.0, np.pi / 2, 0.3)).matrix()[:, 2]  # onto a side face
-    assert abs(_angle_deg(up, tipped) - 90.0) < 1e-6
-    spun = RotationMatrix(RollPitchYaw(0.0, 0.0, 2.0)).matrix()[:, 2]  # a planar turn is no tilt
-    assert _angle_deg(up, spun) < 1e-6
+    R = lambda r, p, y: RotationMatrix(RollPitchYaw(r, p, y)).matrix()  # noqa: E731
+    assert turn_over_deg(np.eye(3), R(0.0, np.pi / 2, 0.3)) == pytest.approx(90.0, abs=1e-6)
+    assert turn_over_deg(np.eye(3), R(0.0, 0.0, 2.0)) == pytest.approx(0.0, abs=1e-6)
+    on_side = R(np.pi / 2, 0.0, 0.0)
+    assert turn_over_deg(on_side, R(0.0, 0.0, 1.2) @ on_side) == pytest.approx(0.0, abs=1e-6)
 
 
 def test_checkpoint_policy_system_decides_once_per_primitive(untrained_checkpoint, tmp_path):
