@@ -24,7 +24,11 @@ def collect(grid: Grid, root: Path) -> list[dict]:
     for spec in grid.trials():
         path = trial_dir(root, spec) / "result.json"
         if path.exists():
-            out.append(json.loads(path.read_text()))
+            result = json.loads(path.read_text())
+            # trials write their paths relative to their folder, so an experiment folder can move
+            # (runs/... to models/experiments/...); older results hold absolute paths
+            result["progress_csv"] = str(path.parent / result["progress_csv"])
+            out.append(result)
     return out
 
 

@@ -66,9 +66,10 @@ def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu") -> d
             argv.append("--in-process")
         _cli(argv)
         evals[split] = json.loads((out / "results.json").read_text())
+    # paths relative to the trial folder: the experiment folder may be moved or shipped
     result = {"method": spec.method, "variant": spec.variant, "seed": spec.seed, "steps": grid.steps,
-              "checkpoint": str(final), "success": {s: e["success_rate"] for s, e in evals.items()},
-              "ci95": {s: e["ci95"] for s, e in evals.items()}, "progress_csv": str(run / "progress.csv")}
+              "checkpoint": str(final.relative_to(folder)), "success": {s: e["success_rate"] for s, e in evals.items()},
+              "ci95": {s: e["ci95"] for s, e in evals.items()}, "progress_csv": "run/progress.csv"}
     tmp = result_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=2))
     os.replace(tmp, result_path)

@@ -145,3 +145,23 @@ def test_appendix_c_grids_build_and_tabulate(tmp_path):
                                                    "success": {"train": 0.5}, "progress_csv": str(d / "none.csv")}))
     md = write_tables(grid, tmp_path)["md"].read_text()
     assert md.split("## Appendix C: motion parameters")[1].strip().splitlines()[0] == "| Variant | Ours | + 6D Motion |"
+
+
+def test_an_experiment_folder_can_move(tmp_path):
+    """Trials record paths relative to their folder, so tables and curves work from a copy (a run
+    under runs/ shipped to models/experiments/)."""
+    import shutil
+
+    grid = Grid(**TINY)
+    for spec in grid.trials():
+        d = trial_dir(tmp_path / "runs", spec)
+        (d / "run").mkdir(parents=True)
+        (d / "run" / "progress.csv").write_text("step,train_success,eval_success\n100,0.1,0.2\n200,0.3,0.5\n")
+        (d / "result.json").write_text(json.dumps({"method": spec.method, "variant": spec.variant, "seed": spec.seed,
+                                                   "checkpoint": "run/checkpoints/ckpt-000000300",
+                                                   "success": {"train": 0.5}, "progress_csv": "run/progress.csv"}))
+    shutil.copytree(tmp_path / "runs", tmp_path / "shipped")
+    shutil.rmtree(tmp_path / "runs")
+    paths = write_tables(grid, tmp_path / "shipped")
+    assert "4/4 trials finished" in paths["md"].read_text()
+    assert paths["png"] is not None and paths["png"].stat().st_size > 5000  # the curves were found
