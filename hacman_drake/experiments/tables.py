@@ -138,8 +138,9 @@ def plot_curves(grid: Grid, results: list[dict], path: Path) -> Path | None:
     variants = _ordered_variants(grid)
     fig, axes = plt.subplots(1, len(variants), figsize=(5 * len(variants), 3.8), squeeze=False)
     drew = False
+    colours = plt.get_cmap("tab20" if len(grid.methods) > 10 else "tab10").colors  # one per method
     for ax, v in zip(axes[0], variants):
-        for m in grid.methods:
+        for k, m in enumerate(grid.methods):
             curves = [c for r in results if r["method"] == m and r["variant"] == v
                       for c in [_curve(r["progress_csv"])] if c is not None]
             if not curves:
@@ -149,8 +150,9 @@ def plot_curves(grid: Grid, results: list[dict], path: Path) -> Path | None:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-nan columns before the first log
                 mean, lo, hi = np.nanmean(ys, axis=0), np.nanmin(ys, axis=0), np.nanmax(ys, axis=0)
-            ax.plot(xs, mean, label=f"{METHODS[m].label} ({len(curves)} seeds)")
-            ax.fill_between(xs, lo, hi, alpha=0.2)
+            colour = colours[k % len(colours)]
+            ax.plot(xs, mean, color=colour, label=f"{METHODS[m].label} ({len(curves)} seeds)")
+            ax.fill_between(xs, lo, hi, color=colour, alpha=0.2)
             drew = True
         ax.set_title(VARIANT_LABELS.get(v, v), fontsize=9)
         ax.set_xlabel("env steps")
