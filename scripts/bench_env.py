@@ -17,6 +17,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import pin_to_one_core  # noqa: E402
 
 
 def main() -> None:
@@ -32,10 +33,7 @@ def main() -> None:
                     help="make_env override, e.g. scene_objects=5 (repeatable)")
     args = ap.parse_args()
 
-    try:
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core, as the goal is stated
-    except (AttributeError, OSError):
-        pass
+    pin_to_one_core()
     if args.with_torch:  # as inside a training worker, where torch shares the process
         import torch  # noqa: F401
 

@@ -19,6 +19,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import pin_to_one_core  # noqa: E402
 
 
 def parse_setting(text: str) -> tuple[float, float | None]:
@@ -65,10 +66,7 @@ def main() -> None:
     ap.add_argument("--settings", default="0.01:sdf,0.01:10")
     ap.add_argument("--reference", default="0.002:sdf")
     args = ap.parse_args()
-    try:
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    except (AttributeError, OSError):
-        pass
+    pin_to_one_core()
 
     def name(s: tuple[float, float | None]) -> str:
         return f"{1000 * s[0]:g} ms, dissipation {'SDF' if s[1] is None else f'{s[1]:g} s/m'}"

@@ -34,6 +34,7 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import pin_to_one_core  # noqa: E402
 
 ENGINES = ("drake", "mujoco")
 
@@ -248,10 +249,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="write trials.json and summary.json here")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args()
-    try:
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    except (AttributeError, OSError):
-        pass
+    pin_to_one_core()
     load0 = os.getloadavg()[0]
     res = run(args)
     summary = summarize(res["trials"], args.tip_deg, args.peak_deg)

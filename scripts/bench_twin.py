@@ -17,6 +17,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import pin_to_one_core  # noqa: E402
 
 
 def bench(engine: str, variant: str, actions: list[tuple[float, np.ndarray]], seed: int) -> dict:
@@ -53,10 +54,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    try:
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    except (AttributeError, OSError):
-        pass
+    pin_to_one_core()
     rng = np.random.default_rng(args.seed)
     actions = [(float(rng.uniform()), rng.uniform(-1, 1, 3).astype(np.float32)) for _ in range(args.steps)]
     results = [bench(engine, args.variant, actions, args.seed) for engine in ("drake", "mujoco")]
