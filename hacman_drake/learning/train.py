@@ -413,8 +413,7 @@ class Trainer:
             return row
         t = time.time()
         ev = self.evaluate(self.cfg.train.eval_episodes)
-        if hasattr(self, "timers"):
-            self.timers["t_eval"] += time.time() - t
+        self.timers["t_eval"] += time.time() - t
         row = row or self._row({}, None, float("nan"), 0)
         row["eval_success"], row["eval_final_distance"] = ev["success_rate"], ev["final_distance"]["mean"]
         return row

@@ -79,7 +79,7 @@ def run_command(args: argparse.Namespace) -> int:
         return 2
 
 
-def _picture_episode(res, i: int, out: Path) -> bool:
+def _picture_episode(res, i: int, out: Path) -> None:
     """One critic-map PNG per decision of episode i, titled with the tilt that push caused."""
     from hacman_drake.viz.critic_map import plot_critic_map
 
@@ -87,7 +87,6 @@ def _picture_episode(res, i: int, out: Path) -> bool:
         if cmap is not None:
             tilt = f", object tilted {res.tilt_deg[k]:.0f} deg" if k < len(res.tilt_deg) else ""
             plot_critic_map(cmap, out / f"critic_map_ep{i}_step{k}.png", f"episode {i}, decision {k}{tilt}")
-    return True
 
 
 def _run_episodes(args: argparse.Namespace) -> int:
@@ -147,7 +146,8 @@ def _run_episodes(args: argparse.Namespace) -> int:
                 if cmap is not None:
                     show_critic_map(meshcat, cmap)
         if not pictured and (args.pictures == "first" or res.max_tilt_deg >= TILT_PICTURE_DEG):
-            pictured = _picture_episode(res, i, out)
+            _picture_episode(res, i, out)
+            pictured = True
     if not pictured:
         print(f"no episode tilted the object by >= {TILT_PICTURE_DEG:.0f} degrees in one push; no critic-map PNGs")
     stats = summarize([r.record() for r in results])
