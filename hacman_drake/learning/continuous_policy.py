@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hacman_drake.learning.continuous_td3 import ContinuousTD3, GlobalObs, env_action_mode
+from hacman_drake.learning.continuous_td3 import ContinuousTD3, GlobalObs, env_action_mode, state_dim
 from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
 from hacman_drake.policy.decision import Decision
 
@@ -28,6 +28,15 @@ class ContinuousPolicy:
         self.mode = env_action_mode(cfg)
         self.layout = cfg.action.layout  # the push's options its motion follows
         self._rng = np.random.default_rng(seed)
+
+    @property
+    def observes_state(self) -> bool:
+        """A state baseline: its observation is the pose vector (envs/action_modes.state_vector)."""
+        return self.obs_cfg.input == "state"
+
+    @property
+    def state_size(self) -> int:
+        return state_dim(self.cfg)
 
     @classmethod
     def from_config(cls, agent: ContinuousTD3, cfg, seed: int = 0, meta: dict | None = None) -> "ContinuousPolicy":

@@ -49,11 +49,11 @@ def _policy(args):
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
     policy = load_greedy_policy(path, device=args.device)
-    if policy.cfg is not None and policy.cfg.obs.input == "state":
-        from hacman_drake.learning.checkpoint import CheckpointError
+    if getattr(policy, "observes_state", False) and args.goal_source != "ground_truth":
+        from hacman_drake.config_checks import ConfigError
 
-        raise CheckpointError(f"{path} is a state-input baseline; the closed-loop diagram observes point clouds, "
-                              f"not poses. Evaluate it with `hacman-drake eval --checkpoint {path}`")
+        raise ConfigError(f"{path} is a state-input baseline: it observes the goal pose, so it needs "
+                          f"--goal-source ground_truth (a registered goal cloud has no pose)")
     return f"checkpoint {path}", policy
 
 

@@ -19,8 +19,9 @@ from hacman_drake.perception.observation import Observation
 
 
 class HACManPolicy(LeafSystem):
-    """Inputs: `observation` (Observation with flow), `executor.status` (ExecutorStatus vector).
-    Outputs: `command` (PrimitiveCommand or None), `critic_map` (CriticMap or None), `decisions`
+    """Inputs: `observation` (Observation with flow), `executor.status` (ExecutorStatus vector), and
+    for a state-input policy (`policy.observes_state`) `state`, the pose vector of
+    policy/state_input.PoseState, handed to the policy as the observation's "state". Outputs: `command` (PrimitiveCommand or None), `critic_map` (CriticMap or None), `decisions`
     (count, budget).
 
     `policy` is any object with `decide(obs_dict) -> Decision` (policy/decision.py), e.g. the
@@ -37,6 +38,9 @@ class HACManPolicy(LeafSystem):
             self._library = make_library(configure(PrimitiveConfig(), self._layout))
         self._obs_port = self.DeclareAbstractInputPort("observation", AbstractValue.Make(Observation.empty()))
         self._status_port = self.DeclareVectorInputPort("executor.status", ExecutorStatus.SIZE)
+        self._state_port = None
+        if getattr(policy, "observes_state", False):
+            self._state_port = self.DeclareVectorInputPort("state", policy.state_size)
         self._command = self.DeclareAbstractState(AbstractValue.Make(None))
         self._critic = self.DeclareAbstractState(AbstractValue.Make(None))
         self._count = self.DeclareDiscreteState([0.0, float(budget)])  # decisions made, budget
@@ -66,6 +70,8 @@ class HACManPolicy(LeafSystem):
         if not np.any(obs.object_points_mask):
             return  # nothing to touch: hold (the episode runner reports the failure)
         obs_dict = obs.as_dict()
+        if self._state_port is not None:
+            obs_dict["state"] = np.asarray(self._state_port.Eval(context), np.float32)
         if self._library is not None:
             obs_dict["primitive_valid"] = primitive_valid(self._library, obs_dict)
         decision = self._policy.decide(obs_dict)

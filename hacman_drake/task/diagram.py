@@ -65,6 +65,7 @@ def MakeTaskDiagram(
     move to pre-contact itself (`precontact_mode="move"`).
 
     `library` (control/primitives.Primitive instances) replaces the primitives the config names.
+    A state-input policy (a state baseline) also gets the poses it observes (policy/state_input.py).
     """
     perception = perception or PerceptionConfig()
     if primitive is None:  # the policy's action layout, if it has one (a checkpoint trained with App. C options)
@@ -110,6 +111,8 @@ def MakeTaskDiagram(
         policy_system = builder.AddNamedSystem("policy", HACManPolicy(policy, period=policy_period, budget=0))
         builder.Connect(goal_flow.GetOutputPort("observation"), policy_system.GetInputPort("observation"))
         builder.Connect(executor.get_status_output_port(), policy_system.GetInputPort("executor.status"))
+        if getattr(policy, "observes_state", False):
+            _connect_pose_state(builder, station, policy, policy_system, goal_source, hardware)
         builder.Connect(policy_system.GetOutputPort("command"), executor.get_command_input_port())
         builder.ExportOutput(policy_system.GetOutputPort("critic_map"), "critic_map")
         builder.ExportOutput(policy_system.GetOutputPort("decisions"), "policy.decisions")
@@ -132,3 +135,21 @@ def MakeTaskDiagram(
         goal_input=None if policy is None else diagram.get_input_port(int(goal_index)),
         goal_source=goal_source,
     )
+
+
+def _connect_pose_state(builder: DiagramBuilder, station: Station, policy, policy_system, goal_source: str,
+                        hardware: bool) -> None:
+    """A state baseline's input: the plant's object pose and the exported `goal_pose` (+ the gripper's
+    state in delta mode) through PoseState, as the env builds its "state" observation."""
+    from hacman_drake.policy.state_input import PoseState
+
+    if hardware or goal_source != "ground_truth":
+        raise ValueError("a state-input policy observes the object's and the goal's poses; only the simulated "
+                         "station with goal_source='ground_truth' has them (no pose tracker is built)")
+    delta = getattr(policy, "mode", "point") == "delta"
+    pose_state = builder.AddNamedSystem("pose_state", PoseState(int(station.object_body.index()), with_gripper=delta))
+    builder.Connect(station.diagram.GetOutputPort("cheat.body_poses"), pose_state.GetInputPort("body_poses"))
+    builder.ConnectInput("goal_pose", pose_state.GetInputPort("goal_pose"))
+    if delta:
+        builder.Connect(station.diagram.GetOutputPort("gripper.state"), pose_state.GetInputPort("gripper.state"))
+    builder.Connect(pose_state.GetOutputPort("state"), policy_system.GetInputPort("state"))
