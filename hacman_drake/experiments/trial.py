@@ -11,6 +11,7 @@ import json
 import os
 from pathlib import Path
 
+import hacman_drake
 from hacman_drake.experiments.grid import Grid, TrialSpec
 from hacman_drake.experiments.methods import METHODS
 
@@ -31,8 +32,10 @@ def trial_dir(root: Path, spec: TrialSpec) -> Path:
     return Path(root) / "trials" / spec.key
 
 
-def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu") -> dict:
-    """Train to the budget (resuming if a checkpoint exists), evaluate the final weights, write result.json."""
+def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu", code: dict | None = None) -> dict:
+    """Train to the budget (resuming if a checkpoint exists), evaluate the final weights, write result.json.
+
+    `code` (runner.code_version) is recorded with the result, and where the package was imported from."""
     from hacman_drake.learning.checkpoint import resolve
 
     folder = trial_dir(root, spec)
@@ -69,7 +72,8 @@ def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu") -> d
     # paths relative to the trial folder: the experiment folder may be moved or shipped
     result = {"method": spec.method, "variant": spec.variant, "seed": spec.seed, "steps": grid.steps,
               "checkpoint": str(final.relative_to(folder)), "success": {s: e["success_rate"] for s, e in evals.items()},
-              "ci95": {s: e["ci95"] for s, e in evals.items()}, "progress_csv": "run/progress.csv"}
+              "ci95": {s: e["ci95"] for s, e in evals.items()}, "progress_csv": "run/progress.csv",
+              "code": {**(code or {}), "package": str(Path(hacman_drake.__file__).parent)}}
     tmp = result_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=2))
     os.replace(tmp, result_path)

@@ -1,10 +1,12 @@
 """Experiment grids: loading, the paper's table layout, and a tiny grid end to end through Ray."""
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
 
+from hacman_drake import REPO_ROOT
 from hacman_drake.experiments.grid import Grid, load_grid
 from hacman_drake.experiments.tables import write_tables
 from hacman_drake.experiments.trial import trial_dir
@@ -73,6 +75,9 @@ def test_tiny_grid_runs_through_ray_and_resumes(tmp_path):
     for spec in grid.trials():
         result = json.loads((trial_dir(tmp_path, spec) / "result.json").read_text())
         assert 0.0 <= result["success"]["train"] <= 1.0
+        # the trials ran the snapshot Ray made of the checkout, not the checkout itself
+        assert not Path(result["code"]["package"]).is_relative_to(REPO_ROOT)
+        assert len(result["code"]["commit"]) == 40
     # a rerun resumes: finished trials are not trained again
     before = {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
     run_grid(grid, tmp_path, num_cpus=2)
@@ -82,6 +87,17 @@ def test_tiny_grid_runs_through_ray_and_resumes(tmp_path):
     run_grid(grown, tmp_path, num_cpus=2)
     assert before == {s.key: (trial_dir(tmp_path, s) / "result.json").stat().st_mtime for s in grid.trials()}
     assert len(list((tmp_path / "trials").glob("*/*/seed*/result.json"))) == 6
+
+
+def test_trials_get_a_snapshot_of_the_checkout_without_the_grids_output():
+    from hacman_drake.experiments.runner import code_snapshot
+
+    env = code_snapshot(REPO_ROOT / "runs" / "exp")
+    assert env["working_dir"] == str(REPO_ROOT)
+    assert "/runs/exp" in env["excludes"] and ".git" in env["excludes"]
+    assert "/models/objects" not in env["excludes"]  # the trials' meshes travel with the code
+    outside = code_snapshot(Path("/tmp/exp"))
+    assert not any("tmp" in e for e in outside["excludes"])
 
 
 def test_each_grid_has_its_own_tune_experiment():
