@@ -9,10 +9,11 @@ sampling plan) and network (forward, backward, optimiser), the FLOPs of one upda
 analytically per layer (torch's FlopCounterMode over the matmuls of one actor period, without
 the checkpoint recompute), the fraction of the fp32/bf16 matmul peak measured in the same run
 (the config's precision decides which), and the replay memory per transition.
-The default CPU config (`cpu`) is always in the table, at the same points as the others.
+The default CPU config (`cpu`) is always in the table, at the same points as the others; "+c" after
+the precision: timed with its pair MLPs compiled, as it trains (train.compile).
 
 Usage: python scripts/bench_learner.py [--configs cpu-small paper] [--points 400 400] [--threads 2]
-       [--device cuda] [--set network.precision=fp32] [--layers]
+       [--device cuda] [--set network.precision=fp32] [--layers] [--ab-compile]
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
+from hacman_drake.learning.pointnet2 import SetAbstraction, compile_pair_mlps, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
 from hacman_drake.learning.train import batch_to_tensors
@@ -132,7 +133,11 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     agent.actor_opt.step = timed(agent.actor_opt.step)
     agent.critic_opt.step = timed(agent.critic_opt.step)
     warm = batch_to_tensors(raw, cfg, dev)
-    flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up
+    flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up (eager: FLOPs are the model's)
+    if cfg.train.compile:  # timed as the config trains (train.compile), after its compile
+        compile_pair_mlps(agent.actor, agent.critic, agent.actor_target, agent.critic_target)
+        for _ in range(cfg.algo.policy_delay):
+            agent.update(warm)
     n = repeats * cfg.algo.policy_delay
     t_plan = t_upd = 0.0
     opt_time[0] = 0.0
@@ -151,12 +156,40 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     buf = ReplayBuffer(16, n_pts, fps_sizes=fps_sizes(n_pts, cfg.network.backbone))
     bpt = buf.bytes_per_transition(mean_episode_length=10)
     prec = cfg.network.precision
-    return {"config": name, "points": f"{n_obj}+{n_bg}", "device": dev.type, "precision": prec,
+    return {"config": name, "points": f"{n_obj}+{n_bg}", "device": dev.type,
+            "precision": prec + ("+c" if cfg.train.compile else ""),
             "updates_per_s": 1.0 / per, "s_per_update": per, "sampling_s": t_plan / n,
             "network_s": t_upd / n, "optimiser_s": opt_time[0] / n, "gflop": flops / 1e9,
             "peak_frac": flops / (t_upd / n) / 1e9 / peaks[prec], "blocks": blocks,
             "replay_bytes": bpt, "replay_gb_200k": bpt * 200_000 / 1e9,
             "replay_alloc_gb_200k": ReplayBuffer.allocated_bytes_for(200_000, n_pts, buf.fps_sizes) / 1e9}
+
+
+def ab_compile(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, overrides: list[str]) -> dict:
+    """Eager vs compiled pair MLPs, same seed and batch, updates interleaved (ratios survive load)."""
+    cfg = make_cfg(name, n_obj, n_bg, overrides)
+    raw = make_raw(cfg, n_obj, n_bg)
+    torch.manual_seed(0)
+    eager = HybridTD3(cfg, dev)
+    torch.manual_seed(0)
+    compiled = HybridTD3(cfg, dev)
+    compile_pair_mlps(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
+    batch = batch_to_tensors(raw, cfg, dev)
+    t = time.perf_counter()
+    for agent in (compiled, eager):  # warm-up; the first compiled calls compile
+        for _ in range(cfg.algo.policy_delay):
+            agent.update(batch)
+    t_compile = time.perf_counter() - t
+    spent = [0.0, 0.0]
+    n = repeats * cfg.algo.policy_delay
+    for i in range(n):
+        for j in ((0, 1) if i % 2 == 0 else (1, 0)):
+            sync(dev)
+            t = time.perf_counter()
+            (eager, compiled)[j].update(batch)
+            sync(dev)
+            spent[j] += time.perf_counter() - t
+    return {"eager_s": spent[0] / n, "compiled_s": spent[1] / n, "warmup_s": t_compile}
 
 
 def load() -> str:
@@ -175,6 +208,8 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], help="config override for every config")
     ap.add_argument("--layers", action="store_true", help="print the FLOP split per layer block")
     ap.add_argument("--no-tune", action="store_true", help="leave glibc malloc at its defaults")
+    ap.add_argument("--ab-compile", action="store_true",
+                    help="also time torch.compile'd SA pair MLPs against eager, interleaved, per config")
     args = ap.parse_args()
     if not args.no_tune:
         tune_allocator()
@@ -204,6 +239,10 @@ def main() -> None:
                   f"{r['s_per_update']:>7.3f} {r['sampling_s']:>6.3f} {r['network_s']:>6.3f} {r['optimiser_s']:>6.3f} "
                   f"{r['gflop']:>7.1f} {100 * r['peak_frac']:>5.1f}% {r['replay_bytes']:>8.0f} "
                   f"{r['replay_alloc_gb_200k']:>8.2f}", flush=True)
+            if args.ab_compile:
+                c = ab_compile(name, no, nb, dev, reps, args.set)
+                print(f"    compiled pair MLPs: eager {c['eager_s']:.3f} s/update, compiled {c['compiled_s']:.3f} "
+                      f"({c['eager_s'] / c['compiled_s']:.2f}x; warm-up with compile {c['warmup_s']:.0f} s)", flush=True)
             if args.layers:
                 tot = sum(r["blocks"].values()) or 1.0
                 print("    GFLOP by layer: " + ", ".join(f"{k} {v / 1e9:.1f} ({100 * v / tot:.0f}%)"

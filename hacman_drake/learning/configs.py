@@ -118,6 +118,10 @@ class TrainConfig:
     # by one step; as reproducible as sequential, see Trainer.collect_and_update). False = updates
     # follow each step, as the runs before this default (the shipped checkpoints) were trained.
     overlap_collection: bool = True
+    # Run each SA module's pair MLP (gather, ReLU, MLP, neighbour max and their backward) as
+    # torch.compile'd kernels in the learner (pointnet2.compile_pair_mlps): same math, float
+    # rounding differs. Costs a compile per batch shape when a run starts; eval and run stay eager.
+    compile: bool = False
 
 
 @dataclass
@@ -259,7 +263,8 @@ def cpu() -> Config:
       * lr 1e-3 and rewards x10, 1000 initial random steps (paper 1e-4, x1, 10000), as cpu-small:
         what made the toy and the single-cube planar runs learn within hours here;
       * bf16 autocast over the networks (the paper trains in fp32); weights, optimiser state,
-        targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two).
+        targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two);
+      * the SA pair MLPs compiled (train.compile; 1.5x per update, scripts/bench_learner.py --ab-compile).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
     every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0].
     """
@@ -271,6 +276,7 @@ def cpu() -> Config:
     cfg.obs = ObsConfig(num_object_points=400, num_background_points=400)
     cfg.train.buffer_size = 200_000
     cfg.train.torch_threads = 2
+    cfg.train.compile = True
     return cfg
 
 
@@ -335,7 +341,7 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 # absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained
 # absent contact_mode-related keys = HACMan's (points input, no distance term, targets with the actor);
 # absent action = HACMan's push with 3-D motion at a point
-ADDED_LATER = frozenset({"train.overlap_collection", "network.precision", "network.point_features",
+ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "action"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
