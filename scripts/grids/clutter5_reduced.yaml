@@ -1,12 +1,14 @@
-# Cluttered bins on one 2-core machine (issue 12): HACMan with 5 scene objects on the single-cube
-# variants, one seed, the budget of single_planar_reduced.yaml (3000 env steps, cpu-small), so the rows
-# compare with that grid's hacman rows (no clutter). Not run yet; a clutter step costs about 1.2x
-# (1 object) to 2x (5 objects) a plain one (README, Benchmarks).
+# Cluttered bins on one 2-core machine (issue 12): HACMan with 5 scene objects on single-planar, 2 seeds,
+# the budget and seeds of single_planar_reduced.yaml (3000 env steps, cpu-small), so the rows compare
+# with that grid's hacman row (no clutter: 0.71 +- 0.07). single-6d is left out: at 3000 steps
+# HACMan without clutter is near 0 there (appendix_c_single_6d_reduced at 5000 steps: 0.06), so
+# its rows could not show what clutter costs. A clutter step costs about 1.2x (1 object) to 2x
+# (5 objects) a plain one (README, Benchmarks).
 #   hacman-drake experiment scripts/grids/clutter5_reduced.yaml --out runs/exp-clutter5
 name: clutter5-reduced
 methods: [hacman]
-variants: [single-planar, single-6d]
-seeds: [0]
+variants: [single-planar]
+seeds: [0, 1]
 steps: 3000
 config: cpu-small
 set: [train.eval_every=1000, train.eval_episodes=10, train.checkpoint_every=500, train.log_every=100]
