@@ -72,7 +72,9 @@ def run_trial(grid: Grid, spec: TrialSpec, root: Path, device: str = "cpu", code
     # paths relative to the trial folder: the experiment folder may be moved or shipped
     result = {"method": spec.method, "variant": spec.variant, "seed": spec.seed, "steps": grid.steps,
               "checkpoint": str(final.relative_to(folder)), "success": {s: e["success_rate"] for s, e in evals.items()},
-              "ci95": {s: e["ci95"] for s, e in evals.items()}, "progress_csv": "run/progress.csv",
+              "ci95": {s: e["ci95"] for s, e in evals.items()},
+              "final_distance": {s: e["final_distance"]["mean"] for s, e in evals.items()},
+              "progress_csv": "run/progress.csv",
               "code": {**(code or {}), "package": str(Path(hacman_drake.__file__).parent)}}
     tmp = result_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=2))

@@ -37,19 +37,30 @@ def test_tables_have_the_papers_layout(tmp_path):
         d = trial_dir(tmp_path, spec)
         d.mkdir(parents=True)
         succ = {"hacman": 0.9, "greedy": 0.5, "no-actor-map": 0.7}[spec.method] + 0.02 * spec.seed
-        (d / "result.json").write_text(json.dumps({"method": spec.method, "variant": spec.variant, "seed": spec.seed,
-                                                   "success": {"train": succ}, "progress_csv": str(d / "none.csv")}))
+        result = {"method": spec.method, "variant": spec.variant, "seed": spec.seed,
+                  "success": {"train": succ}, "progress_csv": str(d / "none.csv")}
+        dist = 0.01 * (1 + spec.seed) if spec.method == "hacman" else 0.1
+        if spec.method == "greedy":  # a result written before final_distance: read from its eval file
+            (d / "eval-train").mkdir()
+            (d / "eval-train" / "results.json").write_text(json.dumps({"final_distance": {"mean": dist}}))
+        else:
+            result["final_distance"] = {"train": dist}
+        (d / "result.json").write_text(json.dumps(result))
     paths = write_tables(grid, tmp_path)
     md = paths["md"].read_text()
-    table6 = md.split("## Table 6: ablations")[1]
+    table6 = md.split("## Table 6: ablations")[1].split("## ")[0]
     header = table6.strip().splitlines()[0]
     assert header == "| Variant | Ours | Greedy | No Action Map |"
     rows = [line for line in table6.splitlines() if line.startswith("| Single Object")]
     assert [r.split(" |")[0] for r in rows] == ["| Single Object / Planar Goal", "| Single Object / 6D Goal"]
     assert "0.910 ± 0.014 (n=2)" in rows[0] and "0.510 ± 0.014 (n=2)" in rows[0]
     assert "Table 5" not in md  # no baseline in this grid
+    distances = md.split("## Final goal distance (m)")[1]
+    row = next(line for line in distances.splitlines() if line.startswith("| Single Object / Planar Goal"))
+    assert row.split(" | ")[1:] == ["0.015 ± 0.007 (n=2)", "0.100 ± 0.000 (n=2)", "0.100 ± 0.000 (n=2) |"]
     lines = paths["csv"].read_text().splitlines()
-    assert lines[0] == "method,variant,split,seeds,mean,std,values" and len(lines) == 1 + 6
+    assert lines[0] == "method,variant,split,seeds,mean,std,values,final_distance_mean,final_distance_std"
+    assert len(lines) == 1 + 6 and lines[1].endswith(",0.0150,0.0071")
 
 
 def test_unbuildable_method_fails_before_any_trial():
@@ -71,7 +82,10 @@ def test_tiny_grid_runs_through_ray_and_resumes(tmp_path):
     assert "4/4 trials finished" in md
     header = md.split("## Table 6: ablations")[1].strip().splitlines()[0]
     assert header == "| Variant | Ours | Greedy |"
-    assert md.count("(n=2)") == 2 and paths["png"].stat().st_size > 5000
+    table6 = md.split("## Table 6: ablations")[1].split("## ")[0]
+    assert table6.count("(n=2)") == 2 and paths["png"].stat().st_size > 5000
+    distances = md.split("## Final goal distance (m)")[1]
+    assert distances.count("(n=2)") == 2  # Ours and Greedy on the toy
     for spec in grid.trials():
         result = json.loads((trial_dir(tmp_path, spec) / "result.json").read_text())
         assert 0.0 <= result["success"]["train"] <= 1.0
