@@ -64,7 +64,13 @@ class DrakeTaskWorld:
         self.task.command_input.FixValue(self.root, command)
 
     def advance_to(self, t: float) -> None:
-        self.simulator.AdvanceTo(t)
+        """Simulate to time t. What makes the physics fail (a non-finite state, or Drake giving up
+        on a step: "Error control wants to select step smaller than minimum allowed", seen once in
+        5,000 6D steps) raises SimulationError, which the env records as a failed step."""
+        try:
+            self.simulator.AdvanceTo(t)
+        except RuntimeError as err:
+            raise SimulationError(f"the simulator failed during the primitive: {err}") from err
         if not np.all(np.isfinite(self._plant.GetPositions(self._plant_ctx))):
             raise SimulationError("non-finite plant state during the primitive")
 

@@ -74,6 +74,34 @@ def test_drake_env_step_after_truncation_or_close_raises():
         env.reset()
 
 
+class _FailingSimulator:
+    """Stands in for a Simulator whose integrator gives up, as Drake's does on a blow-up."""
+
+    def __init__(self, simulator):
+        self._simulator = simulator
+
+    def AdvanceTo(self, t):
+        raise RuntimeError("Error control wants to select step smaller than minimum allowed (6e-14).")
+
+    def __getattr__(self, name):
+        return getattr(self._simulator, name)
+
+
+def test_drake_simulator_failure_is_a_recorded_failed_step_and_the_env_resets():
+    env = make_env("single-planar", seed=0, max_steps=3)
+    obs, _ = env.reset(seed=0)
+    world = env.unwrapped.backend.world
+    real = world.simulator
+    world.simulator = _FailingSimulator(real)
+    _, reward, terminated, truncated, info = env.step({"point": _object_index(obs), "motion": np.zeros(3, np.float32)})
+    assert terminated and not truncated and info["failure"] == "simulation_error" and np.isfinite(reward)
+    assert "smaller than minimum allowed" in info["execution_note"]
+    world.simulator = real
+    obs, _ = env.reset(seed=1)  # the next episode starts cleanly
+    _, _, _, _, info = env.step({"point": _object_index(obs), "motion": np.zeros(3, np.float32)})
+    assert info["failure"] != "simulation_error"
+
+
 @pytest.mark.parametrize("yaml_text, key", [
     ("plant_config: {time_step: -0.01}", "plant_config.time_step"),
     ("gripper_gains: {kp_translation: -400.0}", "gripper_gains.kp_translation"),
