@@ -10,7 +10,7 @@ analytically per layer (torch's FlopCounterMode over the matmuls of one actor pe
 the checkpoint recompute), the fraction of the fp32/bf16 matmul peak measured in the same run
 (the config's precision decides which), and the replay memory per transition.
 The default CPU config (`cpu`) is always in the table, at the same points as the others; "+c" after
-the precision: timed with its pair MLPs compiled, as it trains (train.compile).
+the precision: timed with its networks compiled, as it trains (train.compile).
 
 Usage: python scripts/bench_learner.py [--configs cpu-small paper] [--points 400 400] [--threads 2]
        [--device cuda] [--set network.precision=fp32] [--layers] [--ab-compile]
@@ -31,7 +31,8 @@ from torch.utils.flop_counter import FlopCounterMode
 from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.pointnet2 import SetAbstraction, compile_pair_mlps, fps_indices, fps_sizes
+from hacman_drake.learning.compile import compile_networks
+from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
 from hacman_drake.learning.train import batch_to_tensors
@@ -135,9 +136,9 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     warm = batch_to_tensors(raw, cfg, dev)
     flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up (eager: FLOPs are the model's)
     if cfg.train.compile:  # timed as the config trains (train.compile), after its compile
-        compile_pair_mlps(agent.actor, agent.critic, agent.actor_target, agent.critic_target)
-        for _ in range(cfg.algo.policy_delay):
-            agent.update(warm)
+        compile_networks(agent.actor, agent.critic, agent.actor_target, agent.critic_target)
+        for _ in range(2 * cfg.algo.policy_delay):  # fresh batches: their plans fill lazily (other guards)
+            agent.update(batch_to_tensors(raw, cfg, dev))
     n = repeats * cfg.algo.policy_delay
     t_plan = t_upd = 0.0
     opt_time[0] = 0.0
@@ -166,14 +167,14 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
 
 
 def ab_compile(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, overrides: list[str]) -> dict:
-    """Eager vs compiled pair MLPs, same seed and batch, updates interleaved (ratios survive load)."""
+    """Eager vs compiled networks (train.compile), same seed and batch, updates interleaved (ratios survive load)."""
     cfg = make_cfg(name, n_obj, n_bg, overrides)
     raw = make_raw(cfg, n_obj, n_bg)
     torch.manual_seed(0)
     eager = HybridTD3(cfg, dev)
     torch.manual_seed(0)
     compiled = HybridTD3(cfg, dev)
-    compile_pair_mlps(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
+    compile_networks(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
     batch = batch_to_tensors(raw, cfg, dev)
     t = time.perf_counter()
     for agent in (compiled, eager):  # warm-up; the first compiled calls compile
@@ -184,6 +185,7 @@ def ab_compile(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int
     n = repeats * cfg.algo.policy_delay
     for i in range(n):
         for j in ((0, 1) if i % 2 == 0 else (1, 0)):
+            batch = batch_to_tensors(raw, cfg, dev)  # a fresh batch, as in training (its plan caches)
             sync(dev)
             t = time.perf_counter()
             (eager, compiled)[j].update(batch)
@@ -209,7 +211,7 @@ def main() -> None:
     ap.add_argument("--layers", action="store_true", help="print the FLOP split per layer block")
     ap.add_argument("--no-tune", action="store_true", help="leave glibc malloc at its defaults")
     ap.add_argument("--ab-compile", action="store_true",
-                    help="also time torch.compile'd SA pair MLPs against eager, interleaved, per config")
+                    help="also time torch.compile'd networks (train.compile) against eager, interleaved, per config")
     args = ap.parse_args()
     if not args.no_tune:
         tune_allocator()
@@ -241,7 +243,7 @@ def main() -> None:
                   f"{r['replay_alloc_gb_200k']:>8.2f}", flush=True)
             if args.ab_compile:
                 c = ab_compile(name, no, nb, dev, reps, args.set)
-                print(f"    compiled pair MLPs: eager {c['eager_s']:.3f} s/update, compiled {c['compiled_s']:.3f} "
+                print(f"    compiled networks: eager {c['eager_s']:.3f} s/update, compiled {c['compiled_s']:.3f} "
                       f"({c['eager_s'] / c['compiled_s']:.2f}x; warm-up with compile {c['warmup_s']:.0f} s)", flush=True)
             if args.layers:
                 tot = sum(r["blocks"].values()) or 1.0

@@ -118,8 +118,7 @@ class TrainConfig:
     # by one step; as reproducible as sequential, see Trainer.collect_and_update). False = updates
     # follow each step, as the runs before this default (the shipped checkpoints) were trained.
     overlap_collection: bool = True
-    # Run each SA module's pair MLP (gather, ReLU, MLP, neighbour max and their backward) as
-    # torch.compile'd kernels in the learner (pointnet2.compile_pair_mlps): same math, float
+    # The learner's networks as torch.compile'd kernels (learning/compile.py): same math, float
     # rounding differs. Costs a compile per batch shape when a run starts; eval and run stay eager.
     compile: bool = False
 
@@ -264,7 +263,7 @@ def cpu() -> Config:
         what made the toy and the single-cube planar runs learn within hours here;
       * bf16 autocast over the networks (the paper trains in fp32); weights, optimiser state,
         targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two);
-      * the SA pair MLPs compiled (train.compile; 1.5x per update, scripts/bench_learner.py --ab-compile).
+      * the networks compiled (train.compile; 1.6x per update, scripts/bench_learner.py --ab-compile).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
     every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0].
     """

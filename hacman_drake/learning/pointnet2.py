@@ -291,33 +291,6 @@ class SetAbstraction(nn.Module):
         return torch.cat(outs, dim=1)
 
 
-def compile_pair_mlps(*nets: nn.Module) -> bool:
-    """torch.compile the pair MLP of every SetAbstraction in `nets`; False (and eager) where it cannot.
-
-    The pair MLP is a chain of elementwise work on the largest tensors (gather, subtract, ReLU,
-    max over neighbours, and their backward) around small matmuls; inductor fuses it into a few
-    kernels, 1.5x per `cpu` update here (scripts/bench_learner.py --ab-compile). Call it after any
-    deepcopy of the nets (target networks): each compiled method stays bound to its own module.
-    Dynamo keeps one entry per (module, grad mode, shape) of the one `_pairs` code object: 8 SA
-    modules x 2 grad modes exceed its default limit of 8, past which it silently runs eager.
-    """
-    modules = [m for net in nets for m in net.modules() if isinstance(m, SetAbstraction)]
-    if not modules:
-        return False
-    if any(p.is_cuda for m in modules for p in m.parameters()):
-        from torch.utils._triton import has_triton
-
-        if not has_triton():
-            import warnings
-
-            warnings.warn("train.compile: no Triton for CUDA kernels in this torch; the pair MLPs stay eager")
-            return False
-    torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 16 * len(modules))
-    for m in modules:
-        m._pairs = torch.compile(m._pairs, dynamic=False)
-    return True
-
-
 class GlobalSetAbstraction(nn.Module):
     """MLP([x, p]) on all valid points, max-pooled to one global feature per sample."""
 

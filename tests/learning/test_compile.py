@@ -1,5 +1,5 @@
-"""train.compile: the SA pair MLPs as torch.compile'd kernels compute what eager does (to float
-rounding) and learn as eager does; eval and checkpoints are unaffected."""
+"""train.compile: the networks as torch.compile'd kernels compute what eager does (to float
+rounding) and learn as eager does; checkpoints are unaffected."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ import torch
 
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.pointnet2 import compile_pair_mlps
+from hacman_drake.learning.compile import compile_networks
 
 
 def _batch(cfg, seed=0):
@@ -23,13 +23,13 @@ def _batch(cfg, seed=0):
     return batch_to_tensors(make_raw(cfg, n_obj, n_bg), cfg, torch.device("cpu"))
 
 
-def test_compiled_pair_mlps_match_eager_and_leave_the_weights_alone(tiny_cfg):
+def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     cfg = apply_overrides(tiny_cfg, ["algo.policy_delay=1"])
     torch.manual_seed(0)
     eager = HybridTD3(cfg, "cpu", seed=0)
     torch.manual_seed(0)
     compiled = HybridTD3(cfg, "cpu", seed=0)
-    assert compile_pair_mlps(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
+    assert compile_networks(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
     batch = _batch(cfg)
     for _ in range(3):  # critic, actor and target updates
         le, lc = eager.update(batch), compiled.update(batch)
@@ -37,7 +37,7 @@ def test_compiled_pair_mlps_match_eager_and_leave_the_weights_alone(tiny_cfg):
     assert lc["actor_loss"] == pytest.approx(le["actor_loss"], rel=1e-3, abs=1e-5)
     for (name, pe), pc in zip(eager.state_dict()["critic"].items(), compiled.state_dict()["critic"].values()):
         np.testing.assert_allclose(pc.numpy(), pe.numpy(), rtol=1e-3, atol=1e-5, err_msg=name)
-    # each target runs its own weights through its compiled pair MLP, not the online net's
+    # each target runs its own weights through its compiled modules, not the online net's
     with torch.no_grad():
         for p in compiled.critic.parameters():
             p.zero_()
@@ -46,8 +46,9 @@ def test_compiled_pair_mlps_match_eager_and_leave_the_weights_alone(tiny_cfg):
         f_e = eager.critic_target.features(obs.x_bnc, obs.plan).float()
     np.testing.assert_allclose(f_c.numpy(), f_e.numpy(), rtol=1e-3, atol=1e-4)
     assert f_c.abs().max() > 0
-    # and the weights still save and load as plain state dicts
+    # and the weights still save and load as plain state dicts, under the same keys
     fresh = HybridTD3(cfg, "cpu", seed=0)
+    assert list(compiled.state_dict()["critic"]) == list(fresh.state_dict()["critic"])
     fresh.load_state_dict(compiled.state_dict())
 
 
