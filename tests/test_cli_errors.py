@@ -22,9 +22,10 @@ def bad_checkpoint(tmp_path):
     ["demo", "--variant", "nope"],
     ["eval", "--checkpoint", "{bad}"],
     ["eval", "--checkpoint", str(REPO_ROOT / "models/checkpoints/toy-planar"), "--variant", "nope"],
+    ["experiment", str(REPO_ROOT / "scripts/grids/toy_tiny.yaml"), "--tables-only", "--out", "{tmp}/nothing-here"],
 ])
 def test_one_line_errors(argv, bad_checkpoint, tmp_path, capsys):
-    argv = [a.replace("{bad}", bad_checkpoint) for a in argv]
+    argv = [a.replace("{bad}", bad_checkpoint).replace("{tmp}", str(tmp_path)) for a in argv]
     if argv[0] in ("run", "demo"):
         argv += ["--out", str(tmp_path / "out")]
     assert main(argv) == 2

@@ -31,6 +31,8 @@ def run_experiment(args: argparse.Namespace) -> int:
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {out} is a file, not a folder")
+        if args.tables_only and not (out / "trials").is_dir():
+            raise ValueError(f"--tables-only: {out} holds no trials (run the grid there first)")
         if not args.tables_only:
             import torch
 
