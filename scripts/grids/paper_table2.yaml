@@ -1,10 +1,10 @@
 # The paper's Table 2 (generalisation): HACMan and the baselines on All Objects + 6D goals, trained
 # on the train split, evaluated on train, unseen-instance and unseen-category objects.
 # Time at the throughput measured on the 2-core CPU machine (scripts/bench_learner.py, quiet):
-# the paper config takes 6.08 s per update and a run makes 2 updates per env step, so one 200k-step
-# trial is ~28 days of learner time there (the env side, ~17-24 steps/s per core, is not the limit
-# with 20 workers). With the `cpu` config (0.215 s per update) ~24 h per trial. Not measured on a GPU.
-# 9 trials: ~252 trial-days on one such machine; on a cluster, trials run side by side.
+# the paper config takes 4.49 s per update (2026-12-14) and a run makes 2 updates per env step, so one
+# 200k-step trial is ~21 days of learner time there (the env side, ~17-24 steps/s per core, is not the limit
+# with 20 workers). With the `cpu` config (0.131 s per update, compiled) ~15 h per trial. Not measured on a GPU.
+# 9 trials: ~189 trial-days on one such machine; on a cluster, trials run side by side.
 name: paper-table2
 methods: [hacman, regress-location, no-location]
 variants: [all-6d]
