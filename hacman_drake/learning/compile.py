@@ -10,6 +10,7 @@ with the heads (scripts/bench_learner.py --ab-compile).
 
 from __future__ import annotations
 
+import shutil
 import warnings
 
 import torch
@@ -36,7 +37,12 @@ def compile_networks(*nets: nn.Module) -> bool:
         if not has_triton():
             warnings.warn("train.compile: this torch has no Triton for CUDA kernels; the networks stay eager")
             return False
+    elif not any(shutil.which(cxx) for cxx in ("g++", "c++", "clang++")):
+        warnings.warn("train.compile: no C++ compiler on PATH for inductor's CPU kernels; the networks stay eager")
+        return False
     torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 16 * len(parts))
+    # a graph that fails to compile runs eager (with a warning) instead of ending the training run
+    torch._dynamo.config.suppress_errors = True
     for m in parts:
         m.compile(dynamic=False)
     return True

@@ -30,6 +30,7 @@ def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     torch.manual_seed(0)
     compiled = HybridTD3(cfg, "cpu", seed=0)
     assert compile_networks(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
+    assert compiled.critic_target.backbone._compiled_call_impl is not None  # what Module.compile sets
     batch = _batch(cfg)
     for _ in range(3):  # critic, actor and target updates
         le, lc = eager.update(batch), compiled.update(batch)
@@ -70,3 +71,13 @@ def test_compiled_learner_learns_the_toy_like_eager(tmp_path):
         print(f"compile={flag}: greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s")
     assert out["false"] >= 0.3 and out["true"] >= 0.3
     assert abs(out["false"] - out["true"]) <= 0.33  # two binomial(30): 2.5 sd of the difference
+
+
+def test_without_a_compiler_the_networks_stay_eager(tiny_cfg, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    agent = HybridTD3(tiny_cfg, "cpu", seed=0)
+    with pytest.warns(UserWarning, match="no C\\+\\+ compiler"):
+        assert not compile_networks(agent.actor, agent.critic)
+    assert agent.actor.backbone._compiled_call_impl is None
