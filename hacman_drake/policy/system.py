@@ -21,7 +21,8 @@ from hacman_drake.perception.observation import Observation
 class HACManPolicy(LeafSystem):
     """Inputs: `observation` (Observation with flow), `executor.status` (ExecutorStatus vector), and
     for a state-input policy (`policy.observes_state`) `state`, the pose vector of
-    policy/state_input.PoseState, handed to the policy as the observation's "state". Outputs: `command` (PrimitiveCommand or None), `critic_map` (CriticMap or None), `decisions`
+    policy/state_input.PoseState, handed to the policy as the observation's "state".
+    Outputs: `command` (PrimitiveCommand or None), `critic_map` (CriticMap or None), `decisions`
     (count, budget).
 
     `policy` is any object with `decide(obs_dict) -> Decision` (policy/decision.py), e.g. the
