@@ -34,6 +34,7 @@ obs:
   num_object_points: 32
   num_background_points: 32
   goal_encoding: flow
+  input: points
 algo:
   gamma: 0.99
   tau: 0.005
@@ -53,6 +54,8 @@ algo:
   reward_scale: 10.0
   location_policy: softmax
   contact_mode: point
+  ee_distance_weight: 0.0
+  target_update_every: 0
   grad_clip: 0.0
 train:
   total_steps: 200000
@@ -65,4 +68,11 @@ train:
   save_buffer: true
   torch_threads: 1
   overlap_collection: false
+  compile: false
+action:
+  primitives:
+  - push
+  contact: point
+  motion: 3d
+  contact_offset: false
 format_version: 1
