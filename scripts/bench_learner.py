@@ -31,7 +31,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.compile import compile_networks
+from hacman_drake.learning.compile import compile_agent
 from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
@@ -136,7 +136,7 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     warm = batch_to_tensors(raw, cfg, dev)
     flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up (eager: FLOPs are the model's)
     if cfg.train.compile:  # timed as the config trains (train.compile), after its compile
-        compile_networks(agent.actor, agent.critic, agent.actor_target, agent.critic_target)
+        compile_agent(agent)
         for _ in range(2 * cfg.algo.policy_delay):  # fresh batches: their plans fill lazily (other guards)
             agent.update(batch_to_tensors(raw, cfg, dev))
     n = repeats * cfg.algo.policy_delay
@@ -167,19 +167,18 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
 
 
 def ab_compile(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, overrides: list[str]) -> dict:
-    """Eager vs compiled networks (train.compile), same seed and batch, updates interleaved (ratios survive load)."""
+    """Eager vs compiled networks (train.compile), same seed and batches, updates interleaved (ratios survive load)."""
     cfg = make_cfg(name, n_obj, n_bg, overrides)
     raw = make_raw(cfg, n_obj, n_bg)
     torch.manual_seed(0)
     eager = HybridTD3(cfg, dev)
     torch.manual_seed(0)
     compiled = HybridTD3(cfg, dev)
-    compile_networks(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
-    batch = batch_to_tensors(raw, cfg, dev)
+    compile_agent(compiled)
     t = time.perf_counter()
-    for agent in (compiled, eager):  # warm-up; the first compiled calls compile
-        for _ in range(cfg.algo.policy_delay):
-            agent.update(batch)
+    for agent in (compiled, eager):  # warm-up on fresh batches, as bench(): their plans fill lazily (other guards)
+        for _ in range(2 * cfg.algo.policy_delay):
+            agent.update(batch_to_tensors(raw, cfg, dev))
     t_compile = time.perf_counter() - t
     spent = [0.0, 0.0]
     n = repeats * cfg.algo.policy_delay

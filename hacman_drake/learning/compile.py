@@ -3,9 +3,8 @@
 Most of an update's time is elementwise work on large tensors around small matmuls: the SA
 modules' neighbour gathers, ReLUs and maxima, the FP layers' interpolation and concatenations,
 autocast's casts, and their backward. Eager PyTorch runs each as its own pass over memory;
-inductor fuses them into a few C++ (or Triton) kernels. Measured on the `cpu` config at 400+400
-points, 2 threads, interleaved in one process: 1.57x per update for the backbones alone, 1.61x
-with the heads (scripts/bench_learner.py --ab-compile).
+inductor fuses them into a few C++ (or Triton) kernels: about 1.5x per `cpu` update at 400+400
+points on 2 threads (`scripts/bench_learner.py --configs cpu --ab-compile`; learning/README.md).
 """
 
 from __future__ import annotations
@@ -46,3 +45,8 @@ def compile_networks(*nets: nn.Module) -> bool:
     for m in parts:
         m.compile(dynamic=False)
     return True
+
+
+def compile_agent(agent) -> bool:
+    """compile_networks over a TD3 learner's four networks (online and target actor and critic)."""
+    return compile_networks(agent.actor, agent.critic, agent.actor_target, agent.critic_target)

@@ -263,7 +263,7 @@ def cpu() -> Config:
         what made the toy and the single-cube planar runs learn within hours here;
       * bf16 autocast over the networks (the paper trains in fp32); weights, optimiser state,
         targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two);
-      * the networks compiled (train.compile; 1.6x per update, scripts/bench_learner.py --ab-compile).
+      * the networks compiled (train.compile; 1.5x per update, scripts/bench_learner.py --ab-compile).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
     every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0].
     """

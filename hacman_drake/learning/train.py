@@ -186,9 +186,9 @@ class Trainer:
         torch.manual_seed(opts.seed)
         self.agent = make_agent(cfg, self.device, seed=opts.seed)
         if cfg.train.compile:
-            from hacman_drake.learning.compile import compile_networks
+            from hacman_drake.learning.compile import compile_agent
 
-            compile_networks(self.agent.actor, self.agent.critic, self.agent.actor_target, self.agent.critic_target)
+            compile_agent(self.agent)
         self.policy = make_policy(self.agent, cfg)
         self.env_options = env_options(cfg, opts.env_overrides)  # + the baseline's action mode
         n_pts = cfg.obs.num_object_points + cfg.obs.num_background_points

@@ -27,7 +27,6 @@ class PoseState(LeafSystem):
     def __init__(self, object_body_index: int, with_gripper: bool = False):
         super().__init__()
         self._body = int(object_body_index)
-        self._with_gripper = with_gripper
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self._goal = self.DeclareAbstractInputPort("goal_pose", AbstractValue.Make(RigidTransform()))
         self._gripper = self.DeclareVectorInputPort("gripper.state", 2 * self.GRIPPER_Q) if with_gripper else None

@@ -7,7 +7,7 @@ import torch
 
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
-from hacman_drake.learning.compile import compile_networks
+from hacman_drake.learning.compile import compile_agent, compile_networks
 
 
 def _batch(cfg, seed=0):
@@ -29,7 +29,7 @@ def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     eager = HybridTD3(cfg, "cpu", seed=0)
     torch.manual_seed(0)
     compiled = HybridTD3(cfg, "cpu", seed=0)
-    assert compile_networks(compiled.actor, compiled.critic, compiled.actor_target, compiled.critic_target)
+    assert compile_agent(compiled)
     assert compiled.critic_target.backbone._compiled_call_impl is not None  # what Module.compile sets
     batch = _batch(cfg)
     for _ in range(3):  # critic, actor and target updates
