@@ -83,9 +83,11 @@ class AlgoConfig:
     exploration_noise: float = 0.1  # Gaussian std on motion parameters while collecting
     target_noise: float = 0.2  # TD3 target policy smoothing
     target_noise_clip: float = 0.5
+    # Bounds of the return in env reward units (the paper's [-20, 0]: 100 steps of gamma's horizon at
+    # 0.2 m of goal distance); the learner clamps its targets at `target_clamp`, scaled with the reward.
     q_clamp: tuple[float, float] = (-20.0, 0.0)
-    # The learner trains on reward_scale * env reward. beta=0.1 and the [-20, 0] clamp assume
-    # per-step rewards of order 1; an env reward of -(mean goal distance in m) is of order 0.1.
+    # The learner trains on reward_scale * env reward; an env reward of -(mean goal distance in m) is of
+    # order 0.1, and beta=0.1 is sharper on larger Q gaps.
     reward_scale: float = 1.0
     # "softmax" (HACMan) or "random" ("Random Location" ablation: uniform over object points)
     location_policy: str = "softmax"
@@ -101,6 +103,15 @@ class AlgoConfig:
     # HACMan. The baselines with the actor at 0.25 per env step keep the paper's 0.5 target rate.
     target_update_every: int = 0
     grad_clip: float = 0.0  # 0 = off (paper has none); grad norms are logged either way
+
+    @property
+    def target_clamp(self) -> tuple[float, float]:
+        """The TD targets' bounds in the learner's reward units (q_clamp is in env reward units).
+
+        A clamp kept at [-20, 0] while the rewards are 10x larger bounds the return at 10 steps of
+        0.2 m: a run that has not yet succeeded saturates every target there and its critic map
+        goes flat (seen on single-6d with cpu-small, learning/README.md)."""
+        return (self.reward_scale * self.q_clamp[0], self.reward_scale * self.q_clamp[1])
 
 
 @dataclass

@@ -137,7 +137,7 @@ class ContinuousTD3(HybridTD3):
         a_next = self._smoothed(self.actor_target(batch.next_obs))
         q1n, q2n = self.critic_target.q(self.critic_target.features(batch.next_obs), a_next)
         y_b = batch.reward_b + a.gamma * (1.0 - batch.terminated_b.float()) * torch.minimum(q1n, q2n)
-        return y_b.clamp(a.q_clamp[0], a.q_clamp[1])
+        return y_b.clamp(*a.target_clamp)
 
     def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         return self.critic.q(self.critic.features(batch.obs), batch.motion_b3)

@@ -127,7 +127,7 @@ class HybridTD3:
         q1n, cand_next = self._flat(q1n, nxt)
         q2n, _ = self._flat(q2n, nxt)
         return hybrid_target(q1n, q2n, cand_next, batch.reward_b, batch.terminated_b,
-                             a.gamma, a.beta, a.q_clamp, a.location_policy)
+                             a.gamma, a.beta, a.target_clamp, a.location_policy)
 
     def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone

@@ -64,3 +64,28 @@ def test_sample_without_candidates_contributes_nothing():
     assert float(location_weights(q, none, 0.1).sum()) == 0.0
     y = hybrid_target(q, q, none, torch.tensor([-0.3]), torch.tensor([False]), 0.99, 0.1, (-20.0, 0.0))
     torch.testing.assert_close(y, torch.tensor([-0.3]))
+
+
+def test_agent_clamps_targets_in_env_reward_units(tiny_cfg):
+    """q_clamp bounds the return in env reward units: with the rewards scaled 10x (cpu-small) the
+    targets stop at -200, not at the paper's -20, which a run without successes would saturate."""
+    from dataclasses import replace
+
+    from hacman_drake.learning.configs import apply_overrides
+    from hacman_drake.learning.hybrid_td3 import HybridTD3
+    from tests.learning.test_compile import _batch
+
+    assert tiny_cfg.algo.reward_scale == 10.0 and tiny_cfg.algo.target_clamp == (-200.0, 0.0)
+    for scale, low in ((10.0, -200.0), (1.0, -20.0)):
+        cfg = apply_overrides(tiny_cfg, [f"algo.reward_scale={scale}"])
+        agent = HybridTD3(cfg, "cpu", seed=0)
+        batch = _batch(cfg)
+        n = batch.reward_b.shape[0]
+        deep = replace(batch, reward_b=torch.full((n,), -50.0), terminated_b=torch.zeros(n, dtype=torch.bool))
+        with torch.no_grad():
+            y_b = agent._target(deep)
+        assert (y_b >= low - 1e-4).all()
+        if scale == 10.0:
+            assert (y_b < -40.0).all()  # -50 + gamma Q' of a fresh critic: past the old -20
+        else:
+            assert torch.allclose(y_b, torch.full_like(y_b, -20.0))
