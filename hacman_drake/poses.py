@@ -67,6 +67,9 @@ def pose_error(X_a: np.ndarray, X_b: np.ndarray) -> tuple[float, float]:
     return float(np.linalg.norm(X_a[:3, 3] - X_b[:3, 3])), float(angle)
 
 
+GOAL_TURN_DEG = 45.0  # a goal this far turned over from the start needs at least one tip or flip
+
+
 def turn_over_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
     """How far an object turned over from orientation R_a to R_b, in degrees: the angle between the
     world's up direction seen in the object's frame before and after. A spin about the vertical

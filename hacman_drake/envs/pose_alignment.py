@@ -27,6 +27,7 @@ from hacman_drake.perception.goal_flow import estimate_goal_flow, goal_cloud_of,
 from hacman_drake.perception.observation import Observation
 from hacman_drake.perception.point_cloud import PerceptionConfig
 from hacman_drake.perception.registration import RegistrationConfig
+from hacman_drake.poses import turn_over_deg
 from hacman_drake.scenario import Scenario, load_scenario
 from hacman_drake.task import rules
 from hacman_drake.task.clutter import parking_pose, with_clutter
@@ -151,6 +152,7 @@ class PoseAlignmentEnv(gym.Env):
         self._scale = 1.0
         self._obs: dict[str, np.ndarray] | None = None
         self._X_WG = np.eye(4)
+        self._goal_turn_deg = 0.0
         self._steps = 0
         self._command_id = 0
         self._pending_seed: int | None = None  # seed for the first reset when none is given
@@ -188,6 +190,7 @@ class PoseAlignmentEnv(gym.Env):
                                cfg.scene_seed, cfg.scene_clearance)
         self._spec, sampling_seed, X_WO0, self._X_WG = episode.spec, episode.sampling_seed, episode.X_WO0, episode.X_WG
         self._scale = episode.scale
+        self._goal_turn_deg = turn_over_deg(X_WO0[:3, :3], self._X_WG[:3, :3])  # 0 for planar goals
         self._scene_specs = episode.scene_specs
         self.backend.load_object(self._spec, self._scene_specs)
         self._goal_cloud = None
@@ -325,6 +328,7 @@ class PoseAlignmentEnv(gym.Env):
             "object_name": self._spec.name,
             "object_category": self._spec.category,
             "object_scale": self._scale,
+            "goal_turn_deg": self._goal_turn_deg,  # how far the goal is turned over from the start
             "object_points": int((obs["object_mask"] > 0.5).sum()),
             "steps": self._steps,
             "failure": "",

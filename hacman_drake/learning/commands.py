@@ -171,7 +171,8 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.envs import VARIANTS, variant_object_set
     from hacman_drake.learning.checkpoint import CheckpointError, load_policy, resolve
     from hacman_drake.learning.collect import make_collector
-    from hacman_drake.learning.evaluate import add_subset_row, format_table, run_episodes, summarize, write_report
+    from hacman_drake.learning.evaluate import (add_subset_row, add_turn_over_rows, format_table, run_episodes,
+                                                summarize, write_report)
     from hacman_drake.learning.agents import env_options, make_policy
     from hacman_drake.objects.dataset import common_categories, object_set_for_split, object_set_members
 
@@ -227,6 +228,7 @@ def run_eval(args: argparse.Namespace) -> int:
     ran_on_the_set = set(object_set_members(object_set)) >= {r["object"].split("@")[0] for r in records if "object" in r}
     if common is not None and ran_on_the_set:  # the paper's Table 3 "common categories" row (not for the toy); names carry "@<scale>"
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
+    add_turn_over_rows(summary, records)
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
                     "env_overrides": overrides, "trained_steps": meta.get("step")})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "

@@ -10,6 +10,7 @@ import numpy as np
 from hacman_drake.learning.collect import Collector
 from hacman_drake.learning.location_policy import HybridPolicy
 from hacman_drake.learning.observations import to_learner_obs
+from hacman_drake.poses import GOAL_TURN_DEG
 from hacman_drake.task.summary import summarize, wilson_interval  # noqa: F401 (eval's summary is the task's)
 
 
@@ -47,6 +48,7 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
                                 "category": str(info.get("object_category", "all")),
                                 "object": str(info.get("object_name", "")),
                                 "out_of_bin": bool(info.get("out_of_bin", False)),
+                                "goal_turn_deg": float(info.get("goal_turn_deg", float("nan"))),
                                 # ground truth beside the flow-based success (differs with registration)
                                 "true_success": bool(info.get("true_success", info.get("success", False))),
                                 "true_goal_distance": float(info.get("true_goal_distance", info.get("goal_distance", float("nan"))))})
@@ -57,14 +59,28 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     return records
 
 
-def add_subset_row(summary: dict, records: list[dict], categories: set[str], label: str) -> None:
-    """A row over the episodes of some categories (Table 3's "common categories"), in summary["rows"]."""
-    rs = [r for r in records if r.get("category") in categories]
+def _add_row(summary: dict, rs: list[dict], label: str, **extra) -> None:
     k = sum(r["success"] for r in rs)
     summary.setdefault("rows", {})[label] = {
         "episodes": len(rs), "successes": k, "success_rate": k / len(rs) if rs else None,
-        "ci95": list(wilson_interval(k, len(rs))), "categories": sorted(categories),
+        "ci95": list(wilson_interval(k, len(rs))), **extra,
         "objects": len({str(r.get("object")).split("@")[0] for r in rs})}  # name@scale -> name
+
+
+def add_subset_row(summary: dict, records: list[dict], categories: set[str], label: str) -> None:
+    """A row over the episodes of some categories (Table 3's "common categories"), in summary["rows"]."""
+    _add_row(summary, [r for r in records if r.get("category") in categories], label,
+             categories=sorted(categories))
+
+
+def add_turn_over_rows(summary: dict, records: list[dict], threshold_deg: float = GOAL_TURN_DEG) -> None:
+    """Rows for goals on the start face and goals turned over from it (which need a tip or a flip),
+    when the episodes have both: 6D success is mostly decided by the second kind."""
+    turned = [r for r in records if r.get("goal_turn_deg", float("nan")) >= threshold_deg]
+    flat = [r for r in records if r.get("goal_turn_deg", float("nan")) < threshold_deg]
+    if turned and flat:
+        _add_row(summary, flat, f"goal on the start face (< {threshold_deg:.0f} deg)")
+        _add_row(summary, turned, f"goal turned over (>= {threshold_deg:.0f} deg)")
 
 
 def format_table(summary: dict) -> str:

@@ -27,12 +27,11 @@ import numpy as np
 
 from hacman_drake.control.primitive import PrimitiveCommand
 from hacman_drake.policy.decision import Decision, Policy
-from hacman_drake.poses import pose_error, turn_over_deg
+from hacman_drake.poses import GOAL_TURN_DEG, pose_error, turn_over_deg
 from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
 ENGINES = ("drake", "mujoco")
 TURN_OVER_DEG = 60.0  # a push that turns the object over by this much tipped or flipped it
-GOAL_TURN_DEG = 45.0  # a goal this far turned over from the start needs at least one tip or flip
 
 
 def checkpoint_variant(checkpoint: str) -> str | None:

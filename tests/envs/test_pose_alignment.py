@@ -85,12 +85,21 @@ def test_object_leaving_the_bin_ends_the_episode(env):
 
 
 def test_six_d_variant_samples_goals_in_the_bin():
+    from hacman_drake.poses import turn_over_deg
+
     e = make_env("single-6d", seed=0)
-    for seed in range(3):
+    turns = []
+    for seed in range(4):
         obs, info = e.reset(seed=seed)
         p = e.unwrapped.goal_pose[:3, 3]
         assert np.all(np.abs(p[:2]) < 0.2) and info["object_points"] > 50
+        # the info says how far the goal is turned over from where the cube rests
+        R_start, R_goal = e.unwrapped.object_pose()[:3, :3], e.unwrapped.goal_pose[:3, :3]
+        assert info["goal_turn_deg"] == pytest.approx(turn_over_deg(R_start, R_goal), abs=3.0)
+        turns.append(info["goal_turn_deg"])
     e.close()
+    # a cube's stable goals: on the start face (0 deg), a neighbouring face (90) or the opposite one (180)
+    assert all(min(abs(t - a) for a in (0.0, 90.0, 180.0)) < 5.0 for t in turns), turns
 
 
 def test_size_randomisation_scales_the_observed_object():

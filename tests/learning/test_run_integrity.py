@@ -96,6 +96,23 @@ def test_eval_report_has_the_common_categories_row():
     assert "train (common categories)" in format_table(summary)
 
 
+def test_eval_report_splits_6d_goals_by_whether_they_turn_the_object_over():
+    from hacman_drake.learning.evaluate import add_turn_over_rows, format_table, summarize
+
+    turns = [0.0, 0.0, 90.0, 90.0, 180.0, 2.0]
+    wins = [True, True, True, False, False, True]
+    records = [{"success": w, "goal_distance": 0.01, "return": -1.0, "length": 3, "category": "cube",
+                "object": "cube", "goal_turn_deg": t} for w, t in zip(wins, turns)]
+    summary = summarize(records)
+    add_turn_over_rows(summary, records)
+    flat, turned = summary["rows"]["goal on the start face (< 45 deg)"], summary["rows"]["goal turned over (>= 45 deg)"]
+    assert (flat["episodes"], flat["successes"], turned["episodes"], turned["successes"]) == (3, 3, 3, 1)
+    assert "goal turned over" in format_table(summary)
+    planar = summarize(records[:2])
+    add_turn_over_rows(planar, records[:2])  # no turned-over goals: no rows
+    assert "rows" not in planar
+
+
 def test_eval_all_6d_reports_the_train_split_with_its_common_categories_row(tmp_path):
     """End to end on Drake objects (1-step episodes): the label, the objects and the Table 3 row agree."""
     from hacman_drake.objects.dataset import common_categories, load_split

@@ -37,12 +37,12 @@ def test_shipped_checkpoints_have_versioned_plain_configs():
             assert "format_version: 1" in text and "!!python" not in text
 
 
-PARTIAL_6D = MODELS / "single-6d-fixed-init"
+RUNS_6D = ["single-6d-fixed-init", "single-6d"]
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not (PARTIAL_6D / "checkpoints" / "latest.json").exists(), reason="no committed 6D run")
-def test_committed_6d_run_resumes_from_a_copy(tmp_path):
+@pytest.mark.parametrize("name", RUNS_6D)
+def test_committed_6d_run_resumes_from_a_copy(tmp_path, name):
     """A run longer than a session continues from the committed checkpoint (weights, optimiser,
     the filled replay buffer) in a copy of its folder: a few more steps, then a newer checkpoint."""
     import json
@@ -50,8 +50,11 @@ def test_committed_6d_run_resumes_from_a_copy(tmp_path):
 
     from hacman_drake.cli import main
 
+    shipped = MODELS / name
+    if not (shipped / "checkpoints" / "latest.json").exists():
+        pytest.skip(f"no committed {name} run in this checkout")
     run = tmp_path / "run"
-    shutil.copytree(PARTIAL_6D, run, ignore=shutil.ignore_patterns("eval-*", "*.png", "RESULTS.md"))
+    shutil.copytree(shipped, run, ignore=shutil.ignore_patterns("eval-*", "*.png", "RESULTS.md", "critic_maps"))
     step = json.loads((run / "checkpoints" / "latest.json").read_text())["step"]
     assert main(["train", "--resume", "--out", str(run), "--steps", str(step + 30), "--no-progress"]) == 0
     assert json.loads((run / "checkpoints" / "latest.json").read_text())["step"] >= step + 30
