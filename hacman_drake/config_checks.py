@@ -193,3 +193,5 @@ def check_env_config(cfg: Any, source: str = "env config") -> None:
     if not 0 < lo <= hi:
         raise ConfigError(f"{source}: size_scale_range must be (low, high) with 0 < low <= high, got {list(r)}")
     cfg.size_scale_range = (lo, hi)
+    if cfg.drake_time_step is not None:
+        _finite(source, "drake_time_step", cfg.drake_time_step, 0.0, strict=True)

@@ -69,6 +69,9 @@ class PoseAlignmentConfig:
     # up to this many simulated seconds in all.
     scene_settle_max: float = 1.0
     scenario_file: str | None = None
+    # The Drake plant's discrete step in s (None: the scenario's, 10 ms). The MuJoCo twin keeps its
+    # own 2 ms step; `--env-opt drake_time_step=0.002` is the finer Drake reference for tipping.
+    drake_time_step: float | None = None
     engine: str = "drake"  # drake | mujoco (the cross-check twin)
     # Where goal flow comes from: ground-truth correspondences, or registration of the observed
     # object cloud to a goal cloud recorded at reset (as on the real robot).
@@ -131,6 +134,8 @@ class PoseAlignmentEnv(gym.Env):
         self.config = dc.replace(config or PoseAlignmentConfig(), **overrides)
         self.render_mode = render_mode
         self.scenario: Scenario = load_scenario(self.config.scenario_file)
+        if self.config.drake_time_step is not None:
+            self.scenario.plant_config.time_step = float(self.config.drake_time_step)
         self._objects = _load_objects(self.config.object_set)
         self._scene_pool = (self._objects if self.config.scene_object_set in (None, self.config.object_set)
                             else _load_objects(self.config.scene_object_set))

@@ -114,3 +114,18 @@ def test_size_randomisation_scales_the_observed_object():
     for scale, tops in seen.items():
         np.testing.assert_allclose(tops, 0.06 * scale, atol=0.006)
     e.close()
+
+
+def test_drake_time_step_option_sets_the_plant_step_and_pushes_still_run():
+    """`--env-opt drake_time_step=0.002`: the finer Drake reference the tipping comparison uses."""
+    from hacman_drake.config_checks import ConfigError
+
+    e = make_env("single-6d", seed=0, drake_time_step=0.002)
+    assert e.unwrapped.scenario.plant_config.time_step == 0.002
+    assert make_env("single-6d", seed=0).unwrapped.scenario.plant_config.time_step == 0.01
+    obs, _ = e.reset(seed=1)
+    obs, reward, terminated, truncated, info = e.step(_object_action(obs))
+    assert np.isfinite(reward) and info["failure"] in ("", "out_of_bin")
+    e.close()
+    with pytest.raises(ConfigError, match="drake_time_step"):
+        make_env("single-6d", drake_time_step=0.0)
