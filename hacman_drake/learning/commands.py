@@ -29,6 +29,13 @@ def add_parser(subparsers) -> None:
     t.add_argument("--resume", action="store_true",
                    help="continue the run in --out from its latest checkpoint, with its recorded variant, "
                         "seed, config and env options")
+    t.add_argument("--init-from", metavar="CHECKPOINT", default=None,
+                   help="a new run that starts from this checkpoint's networks and optimiser state, with its "
+                        "config unless --config is given (counters start at 0; add --set algo.initial_steps=0 "
+                        "to act with the loaded policy from the first step)")
+    t.add_argument("--init-buffer", action="store_true",
+                   help="with --init-from: also its replay buffer (valid experience when only the start "
+                        "distribution differs, e.g. single-6d-fixed-init -> single-6d)")
     t.add_argument("--config", default=None,
                    help="named config (paper|cpu|cpu-small; default paper on CUDA, cpu on CPU) or a YAML file")
     t.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -104,7 +111,8 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
         if value is not None and value != recorded:
             return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
                          f"{flag} {value!r} conflicts with it. Drop the flag, or start a new run with another --out")
-    for flag, value in (("--config", args.config), ("--set", args.set), ("--ablation", args.ablation)):
+    for flag, value in (("--config", args.config), ("--set", args.set), ("--ablation", args.ablation),
+                        ("--init-from", args.init_from)):
         if value:
             return rec, (f"--resume keeps the config recorded in {out / 'config.yaml'}; {flag} cannot change it. "
                          "Drop the flag, or start a new run with another --out")
@@ -140,9 +148,17 @@ def run_train(args: argparse.Namespace) -> int:
 
         if args.ablation and args.ablation not in ABLATIONS:
             return _fail("train", f"unknown ablation {args.ablation!r}; known: {sorted(ABLATIONS)}")
+        if args.init_buffer and not args.init_from:
+            return _fail("train", "--init-buffer needs --init-from CHECKPOINT")
         try:
-            cfg = apply_overrides(_load_cfg(args.config, device), ABLATIONS.get(args.ablation, []) + args.set)
-        except (ValueError, KeyError, OSError) as err:
+            if args.init_from and args.config is None:  # the networks it holds are sized by its config
+                from hacman_drake.learning.checkpoint import load_checkpoint
+
+                base = load_checkpoint(args.init_from, prefer="latest")[1]
+            else:
+                base = _load_cfg(args.config, device)
+            cfg = apply_overrides(base, ABLATIONS.get(args.ablation, []) + args.set)
+        except (ValueError, KeyError, OSError, CheckpointError) as err:
             return _fail("train", str(err))
         variant, seed, env_overrides = args.variant or "single-planar", args.seed or 0, env_opts(args.env_opt)
         if args.max_steps:
@@ -152,7 +168,9 @@ def run_train(args: argparse.Namespace) -> int:
     opts = RunOptions(variant=variant, out_dir=out, seed=seed, device=device, total_steps=args.steps,
                       num_workers=args.workers, env_overrides=env_overrides, processes=not args.in_process,
                       ray_address=args.ray,
-                      max_minutes=args.max_minutes, progress=not args.no_progress)
+                      max_minutes=args.max_minutes, progress=not args.no_progress,
+                      init_from=Path(args.init_from) if args.init_from and not args.resume else None,
+                      init_buffer=args.init_buffer)
     try:
         summary = Trainer(cfg, opts, resume=args.resume).run()
     except CheckpointError as err:

@@ -61,6 +61,10 @@ class RunOptions:
     max_minutes: float | None = None  # stop (with a checkpoint) after this wall time
     progress: bool = True
     tensorboard: bool = True
+    # A new run that starts from a checkpoint's networks and optimiser state (its trainer state, or
+    # its weights alone), and with init_buffer from its replay buffer too.
+    init_from: Path | None = None
+    init_buffer: bool = False
 
 
 class _StopRequest:
@@ -200,10 +204,13 @@ class Trainer:
         self.recent: list[dict] = []
         self.last_eval = self.last_ckpt = 0
         self.elapsed_before = 0.0
+        self.init_record: dict | None = None  # where the networks came from, for a run started from one
         ckpt.remove_stale_temporaries(self.ckpt_root)  # left by a run killed while writing
         if resume:
             self._resume()
         else:
+            if opts.init_from is not None:
+                self._init_from(Path(opts.init_from), opts.init_buffer)
             self.out.mkdir(parents=True, exist_ok=True)
             save_config(cfg, self.out / "config.yaml")
 
@@ -232,6 +239,7 @@ class Trainer:
             "best": list(self.best),
             "elapsed": self.elapsed_before + (time.time() - self.t0 if hasattr(self, "t0") else 0.0),
             "recent": [[float(r["success"]), float(r["return"]), float(r["goal_distance"])] for r in self.recent],
+            "init_from": self.init_record or {},
         }
 
     def weights(self) -> dict:
@@ -243,7 +251,7 @@ class Trainer:
         return {"variant": self.opts.variant, "seed": self.opts.seed, "env_overrides": self.opts.env_overrides,
                 "max_steps": episode_steps(self.opts.variant, self.opts.env_overrides),
                 "total_steps": self.total_steps, "num_workers": self.num_envs, "episodes": self.episodes,
-                **(extra or {})}
+                **({"init_from": self.init_record} if self.init_record else {}), **(extra or {})}
 
     def save(self) -> Path:
         """A resumable checkpoint; raises CheckpointError (the previous one stays latest) on I/O failure."""
@@ -272,6 +280,7 @@ class Trainer:
         self.best = tuple(st["best"])
         self.elapsed_before = float(st["elapsed"])
         self.recent = [{"success": bool(s), "return": r, "goal_distance": d} for s, r, d in st["recent"]]
+        self.init_record = st.get("init_from") or None
         if (folder / "buffer.npz").exists():
             try:
                 self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"), backbone=self.cfg.network.backbone)
@@ -279,6 +288,33 @@ class Trainer:
                 print(f"note: {err}; resuming with an empty replay buffer")
         else:
             print(f"note: {folder} has no replay buffer; resuming with an empty one")
+
+    def _init_from(self, path: Path, with_buffer: bool) -> None:
+        """Networks (and optimisers, when it is resumable) of another run's latest checkpoint, and its
+        replay buffer with `with_buffer`: the networks, observation and action must be this run's.
+        Counters start at 0; the origin is recorded in every checkpoint's meta."""
+        folder, cfg, weights, meta = ckpt.load_checkpoint(path, prefer="latest")
+        for section in ("network", "obs", "action"):
+            if getattr(cfg, section) != getattr(self.cfg, section):
+                raise ckpt.CheckpointError(f"--init-from {folder}: its {section} section differs from this run's "
+                                           "config; start from its config (drop --config) or another checkpoint")
+        try:
+            self.agent.load_state_dict(ckpt.load_trainer_state(folder)["agent"])
+            optimiser = True
+        except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers
+            self.agent.load_state_dict(weights, weights_only=True)
+            optimiser = False
+        loaded = 0
+        if with_buffer:
+            if not (folder / "buffer.npz").exists():
+                raise ckpt.CheckpointError(f"--init-buffer: {folder} has no replay buffer (buffer.npz)")
+            try:
+                self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"), backbone=self.cfg.network.backbone)
+            except ValueError as err:
+                raise ckpt.CheckpointError(f"--init-buffer: {err}") from err
+            loaded = len(self.buffer)
+        self.init_record = {"checkpoint": str(folder), "step": meta.get("step"), "variant": meta.get("variant"),
+                            "optimiser": optimiser, "buffer_transitions": loaded}
 
     # ------------------------------------------------------------------ loop
     def run(self) -> dict:

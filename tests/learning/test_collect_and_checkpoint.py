@@ -146,3 +146,43 @@ def test_a_shipped_folder_evaluates_its_weights_and_resumes_its_run(tmp_path):
     (ship / "weights.pt").write_bytes(b"")
     assert ckpt.resolve(ship) == ship
     assert ckpt.resolve(ship, prefer="latest") == ship / "checkpoints" / "ckpt-000000100"
+
+
+def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_path, tiny_cfg, capsys):
+    """`train --init-from A --init-buffer`: run B begins with A's weights, optimiser moments and
+    transitions, counts its own steps from 0 and records where it came from; bad pairings fail clearly."""
+    from hacman_drake.learning.configs import save_config
+
+    save_config(tiny_cfg, tmp_path / "tiny.yaml")
+    a = tmp_path / "a"
+    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "50", "--out", str(a),
+                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    state_a = torch.load(a / "checkpoints" / "ckpt-000000050" / "trainer_state.pt", weights_only=True)
+
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "b0", total_steps=10, num_workers=2,
+                      processes=False, progress=False, tensorboard=False, init_from=a, init_buffer=True)
+    tr = Trainer(tiny_cfg, opts)
+    for name, t in tr.agent.state_dict()["critic"].items():
+        torch.testing.assert_close(t, state_a["agent"]["critic"][name], rtol=0, atol=0)
+    exp_avg = next(iter(tr.agent.critic_opt.state_dict()["state"].values()))["exp_avg"]
+    torch.testing.assert_close(exp_avg, next(iter(state_a["agent"]["critic_opt"]["state"].values()))["exp_avg"])
+    assert len(tr.buffer) == 50 and tr.env_steps == 0
+
+    b = tmp_path / "b"
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "20", "--out", str(b), "--init-from", str(a),
+                     "--init-buffer", "--set", "algo.initial_steps=0", *common]) == 0
+    meta = json.loads((b / "checkpoints" / "ckpt-000000020" / "meta.json").read_text())
+    assert meta["init_from"]["step"] == 50 and meta["init_from"]["buffer_transitions"] == 50
+    assert meta["init_from"]["optimiser"] is True
+    # resuming B keeps the record
+    assert cli.main(["train", "--resume", "--steps", "30", "--out", str(b), *common]) == 0
+    meta = json.loads((b / "checkpoints" / "ckpt-000000030" / "meta.json").read_text())
+    assert meta["init_from"]["step"] == 50
+    capsys.readouterr()
+    # networks of another size, a buffer without --init-from, --init-from on a resume: one-line errors
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "20", "--out", str(tmp_path / "c"),
+                     "--init-from", str(a), "--config", "cpu-small", *common]) == 2
+    assert "network section differs" in capsys.readouterr().err
+    assert cli.main(["train", "--variant", "toy-planar", "--out", str(tmp_path / "d"), "--init-buffer", *common]) == 2
+    assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *common]) == 2
