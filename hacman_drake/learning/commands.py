@@ -111,10 +111,14 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
         if value is not None and value != recorded:
             return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
                          f"{flag} {value!r} conflicts with it. Drop the flag, or start a new run with another --out")
-    for flag, value in (("--config", args.config), ("--set", args.set), ("--ablation", args.ablation),
+    from hacman_drake.learning.configs import RUNTIME_KEYS
+
+    learning_sets = [kv for kv in args.set if kv.split("=", 1)[0].strip() not in RUNTIME_KEYS]
+    for flag, value in (("--config", args.config), ("--set", learning_sets), ("--ablation", args.ablation),
                         ("--init-from", args.init_from)):
         if value:
-            return rec, (f"--resume keeps the config recorded in {out / 'config.yaml'}; {flag} cannot change it. "
+            return rec, (f"--resume keeps the config recorded in {out / 'config.yaml'}; {flag} cannot change it "
+                         f"(--set may change only {', '.join(RUNTIME_KEYS)}). "
                          "Drop the flag, or start a new run with another --out")
     return rec, None
 
@@ -137,6 +141,12 @@ def run_train(args: argparse.Namespace) -> int:
             return _fail("train", str(err))
         if conflict:
             return _fail("train", conflict)
+        if args.set:  # runtime keys only (checked above); later resumes keep them
+            from hacman_drake.learning.configs import save_config
+
+            cfg = apply_overrides(cfg, args.set)
+            save_config(cfg, out / "config.yaml")
+            print(f"hacman-drake train: resuming with {', '.join(args.set)}", file=sys.stderr)
         variant, seed, env_overrides = rec["variant"], rec["seed"], rec["env_overrides"]
         # the recorded budget and worker count unless given (checkpoints before they were recorded: the config's)
         args.steps = args.steps or rec["total_steps"]

@@ -6,6 +6,7 @@ contact mode) so that they run through the same classes rather than copies of th
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -344,6 +345,21 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
             value = tuple(float(v) for v in value)
         kwargs[key] = value
     return cls(**kwargs)
+
+
+# Keys that set how a run uses the machine, not what it learns (the same math; thread counts and
+# compiled kernels change float rounding only): `train --resume --set` may change them.
+RUNTIME_KEYS = ("train.torch_threads", "train.compile", "train.log_every", "train.checkpoint_every")
+
+
+def same_learning(a: Config, b: Config) -> bool:
+    """a == b but for RUNTIME_KEYS: a run may resume under b."""
+    a, b = copy.deepcopy(a), copy.deepcopy(b)
+    for cfg in (a, b):
+        for key in RUNTIME_KEYS:
+            section, name = key.split(".")
+            setattr(getattr(cfg, section), name, None)
+    return a == b
 
 
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;

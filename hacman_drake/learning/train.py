@@ -32,7 +32,7 @@ import torch
 from hacman_drake.learning import checkpoint as ckpt
 from hacman_drake.learning.agents import buffer_dims, env_options, make_agent, make_policy, stored_action
 from hacman_drake.learning.collect import Collector, make_collector
-from hacman_drake.learning.configs import Config, save_config, sync_action
+from hacman_drake.learning.configs import RUNTIME_KEYS, Config, same_learning, save_config, sync_action
 from hacman_drake.learning.evaluate import run_episodes, summarize
 from hacman_drake.learning.hybrid_td3 import Batch
 from hacman_drake.learning.networks import ObsBatch
@@ -267,8 +267,9 @@ class Trainer:
 
     def _resume(self) -> None:
         folder, cfg, _, meta = ckpt.load_checkpoint(self.out, prefer="latest")
-        if cfg != self.cfg:
-            raise ckpt.CheckpointError(f"{folder} was trained with a different config; resume with that config")
+        if not same_learning(cfg, self.cfg):
+            raise ckpt.CheckpointError(f"{folder} was trained with a different config; resume with that config "
+                                       f"(only {', '.join(RUNTIME_KEYS)} may change)")
         st = ckpt.load_trainer_state(folder)
         self.agent.load_state_dict(st["agent"])
         self.rng.bit_generator.state = st["np_rng"]

@@ -186,3 +186,20 @@ def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_pa
     assert "network section differs" in capsys.readouterr().err
     assert cli.main(["train", "--variant", "toy-planar", "--out", str(tmp_path / "d"), "--init-buffer", *common]) == 2
     assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *common]) == 2
+
+
+def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp_path, tiny_cfg, capsys):
+    from hacman_drake.learning.configs import load_config, save_config
+
+    save_config(tiny_cfg, tmp_path / "tiny.yaml")
+    out = tmp_path / "run"
+    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(out),
+                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(out), "--set", "train.torch_threads=2",
+                     *common]) == 0
+    assert json.loads((out / "checkpoints" / "latest.json").read_text())["step"] == 60
+    assert load_config(out / "config.yaml", complete=True).train.torch_threads == 2  # kept for later resumes
+    capsys.readouterr()
+    assert cli.main(["train", "--resume", "--steps", "80", "--out", str(out), "--set", "algo.lr=0.01", *common]) == 2
+    assert "train.torch_threads" in capsys.readouterr().err
