@@ -254,6 +254,8 @@ def cpu_small() -> Config:
         # lr 1e-3 (paper 1e-4) and rewards x10 are what made the toy learn in minutes (see
         # models/checkpoints/toy-planar/RESULTS.md); the rest is the paper's.
         algo=AlgoConfig(initial_steps=1000, lr=1e-3, reward_scale=10.0),
+        # one learner thread beside 2 env workers: 2 threads ran 15 updates/s against 24 with one
+        # (single-6d training, 32+32 points, 2 cores, 2026-12-14; ops this small do not parallelise)
         train=TrainConfig(num_workers=2, buffer_size=100_000, eval_every=1000, checkpoint_every=1000,
                           log_every=100, torch_threads=1),
     )
