@@ -179,7 +179,7 @@ def run_train(args: argparse.Namespace) -> int:
                       num_workers=args.workers, env_overrides=env_overrides, processes=not args.in_process,
                       ray_address=args.ray,
                       max_minutes=args.max_minutes, progress=not args.no_progress,
-                      init_from=Path(args.init_from) if args.init_from and not args.resume else None,
+                      init_from=Path(args.init_from) if args.init_from else None,  # refused on --resume above
                       init_buffer=args.init_buffer)
     try:
         summary = Trainer(cfg, opts, resume=args.resume).run()

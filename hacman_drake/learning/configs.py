@@ -279,7 +279,8 @@ def cpu() -> Config:
         targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two);
       * the networks compiled (train.compile; 1.5x per update, scripts/bench_learner.py --ab-compile).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
-    every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0].
+    every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0] in env
+    reward units (AlgoConfig.target_clamp).
     """
     cfg = cpu_small()
     cfg.name = "cpu"
