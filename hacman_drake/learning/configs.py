@@ -365,6 +365,36 @@ def same_learning(a: Config, b: Config) -> bool:
     return a == b
 
 
+# Keys that change what the networks see of a point cloud (how many points, how they are sampled
+# and grouped, the matmul precision) but not a single parameter's shape: weights trained under one
+# value run under another, so `train --init-from` may change them (a fine-tune at a denser
+# observation); a replay buffer may not follow, its observations and stored FPS plan are sized by them.
+OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "network.precision",
+                    *(f"network.backbone.{k}" for k in ("sa1_ratio", "sa1_radius", "sa2_ratio", "sa2_radius",
+                                                         "max_neighbors", "interp_k")))
+
+
+def flat_items(cfg: Config) -> dict[str, Any]:
+    """Every config value under its dotted key (e.g. "network.backbone.sa1_ratio")."""
+    out: dict[str, Any] = {}
+
+    def walk(obj: Any, prefix: str) -> None:
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if dataclasses.is_dataclass(value):
+                walk(value, prefix + f.name + ".")
+            else:
+                out[prefix + f.name] = value
+    walk(cfg, "")
+    return out
+
+
+def changed_keys(a: Config, b: Config, sections: tuple[str, ...] = ()) -> list[str]:
+    """Dotted keys whose value differs between a and b (within `sections` when given)."""
+    fa, fb = flat_items(a), flat_items(b)
+    return [k for k in fa if fa[k] != fb[k] and (not sections or k.split(".")[0] in sections)]
+
+
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;
 # a checkpoint written before a key existed may lack exactly these and nothing else.
 # absent precision = fp32 and absent point_features = segmentation, as the shipped checkpoints were trained

@@ -32,7 +32,8 @@ import torch
 from hacman_drake.learning import checkpoint as ckpt
 from hacman_drake.learning.agents import buffer_dims, env_options, make_agent, make_policy, stored_action
 from hacman_drake.learning.collect import Collector, make_collector
-from hacman_drake.learning.configs import RUNTIME_KEYS, Config, same_learning, save_config, sync_action
+from hacman_drake.learning.configs import (OBSERVATION_KEYS, RUNTIME_KEYS, Config, changed_keys, flat_items,
+                                           same_learning, save_config, sync_action)
 from hacman_drake.learning.evaluate import run_episodes, summarize
 from hacman_drake.learning.hybrid_td3 import Batch
 from hacman_drake.learning.networks import ObsBatch
@@ -292,13 +293,20 @@ class Trainer:
 
     def _init_from(self, path: Path, with_buffer: bool) -> None:
         """Networks (and optimisers, when it is resumable) of another run's latest checkpoint, and its
-        replay buffer with `with_buffer`: the networks, observation and action must be this run's.
-        Counters start at 0; the origin is recorded in every checkpoint's meta."""
+        replay buffer with `with_buffer`. The networks and action must be this run's; the observation
+        keys (`OBSERVATION_KEYS`: point counts, sampling plan, precision) may differ, as a fine-tune at
+        a denser observation, but then the buffer cannot follow. Counters start at 0; the origin, and
+        the keys that changed, are recorded in every checkpoint's meta."""
         folder, cfg, weights, meta = ckpt.load_checkpoint(path, prefer="latest")
-        for section in ("network", "obs", "action"):
-            if getattr(cfg, section) != getattr(self.cfg, section):
-                raise ckpt.CheckpointError(f"--init-from {folder}: its {section} section differs from this run's "
-                                           "config; start from its config (drop --config) or another checkpoint")
+        changed = changed_keys(cfg, self.cfg, ("network", "obs", "action"))
+        fixed = [k for k in changed if k not in OBSERVATION_KEYS]
+        if fixed:
+            raise ckpt.CheckpointError(f"--init-from {folder}: {', '.join(fixed)} differ from this run's config "
+                                       "(the networks, goal encoding and action must match); start from its "
+                                       "config (drop --config) or another checkpoint")
+        if with_buffer and changed:
+            raise ckpt.CheckpointError(f"--init-buffer: {folder}'s observations differ from this run's "
+                                       f"({', '.join(changed)}); its buffer cannot be reused, drop --init-buffer")
         try:
             self.agent.load_state_dict(ckpt.load_trainer_state(folder)["agent"])
             optimiser = True
@@ -315,7 +323,9 @@ class Trainer:
                 raise ckpt.CheckpointError(f"--init-buffer: {err}") from err
             loaded = len(self.buffer)
         self.init_record = {"checkpoint": str(folder), "step": meta.get("step"), "variant": meta.get("variant"),
-                            "optimiser": optimiser, "buffer_transitions": loaded}
+                            "optimiser": optimiser, "buffer_transitions": loaded,
+                            **({"changed": {k: [flat_items(cfg)[k], flat_items(self.cfg)[k]] for k in changed}}
+                               if changed else {})}
 
     # ------------------------------------------------------------------ loop
     def run(self) -> dict:

@@ -182,10 +182,46 @@ def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_pa
     capsys.readouterr()
     # networks of another size, a buffer without --init-from, --init-from on a resume: one-line errors
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "20", "--out", str(tmp_path / "c"),
-                     "--init-from", str(a), "--config", "cpu-small", *common]) == 2
-    assert "network section differs" in capsys.readouterr().err
+                     "--init-from", str(a), "--set", "network.backbone.sa1_mlp=[8,32]", *common]) == 2
+    assert "network.backbone.sa1_mlp" in capsys.readouterr().err
     assert cli.main(["train", "--variant", "toy-planar", "--out", str(tmp_path / "d"), "--init-buffer", *common]) == 2
     assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *common]) == 2
+
+
+def test_a_run_fine_tunes_another_runs_networks_at_a_denser_observation(tmp_path, tiny_cfg, capsys):
+    """`train --init-from A --set obs.num_object_points=...`: the parameters are shaped by the widths,
+    not by the point count or the sampling plan, so A's weights start B at a denser observation; A's
+    buffer (observations and FPS plans of A's size) cannot follow, and that fails in one line."""
+    from hacman_drake.learning.configs import save_config
+
+    save_config(tiny_cfg, tmp_path / "tiny.yaml")
+    a = tmp_path / "a"
+    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(a),
+                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    state_a = torch.load(a / "checkpoints" / "ckpt-000000040" / "trainer_state.pt", weights_only=True)
+    n_obj = tiny_cfg.obs.num_object_points
+    denser = ["--set", f"obs.num_object_points={2 * n_obj}", "--set", "network.backbone.sa1_ratio=0.5",
+              "--set", "network.precision=bf16"]
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "b0", total_steps=10, num_workers=2,
+                      processes=False, progress=False, tensorboard=False, init_from=a)
+    tr = Trainer(apply_overrides(tiny_cfg, denser[1::2]), opts)
+    for name, t in tr.agent.state_dict()["actor"].items():
+        torch.testing.assert_close(t, state_a["agent"]["actor"][name], rtol=0, atol=0)
+    assert len(tr.buffer) == 0
+    # it learns at the new size: steps with updates run, checkpoint and resume
+    b = tmp_path / "b"
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "30", "--out", str(b), "--init-from", str(a),
+                     "--set", "algo.initial_steps=0", *denser, *common]) == 0
+    meta = json.loads((b / "checkpoints" / "ckpt-000000030" / "meta.json").read_text())
+    assert meta["init_from"]["changed"]["obs.num_object_points"] == [n_obj, 2 * n_obj]
+    assert set(meta["init_from"]["changed"]) == {"obs.num_object_points", "network.backbone.sa1_ratio",
+                                                 "network.precision"}
+    assert cli.main(["train", "--resume", "--steps", "40", "--out", str(b), *common]) == 0
+    capsys.readouterr()
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "10", "--out", str(tmp_path / "c"),
+                     "--init-from", str(a), "--init-buffer", *denser, *common]) == 2
+    assert "buffer cannot be reused" in capsys.readouterr().err
 
 
 def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp_path, tiny_cfg, capsys):
