@@ -11,6 +11,7 @@ COMMANDS = {
     "demo": "hacman_drake.demo",
     "train": "hacman_drake.learning.commands",
     "eval": "hacman_drake.learning.commands",
+    "ship": "hacman_drake.learning.commands",
     "objects": "hacman_drake.objects.commands",
     "crosscheck": "hacman_drake.twin.commands",
     "run": "hacman_drake.policy.commands",

@@ -186,5 +186,37 @@ def load_policy(path: str | Path, device: str | torch.device = "cpu"):
     return agent, cfg, meta
 
 
+def ship(run: str | Path, out: str | Path, step: int | None = None, with_buffer: bool = False) -> Path:
+    """A run's checkpoint as a folder to commit: its weights, config and meta at the top (what `eval`
+    and `run` load), the run's config.yaml and progress.csv, and the checkpoint under
+    checkpoints/ckpt-<step>/ with latest.json, so `cp -r OUT runs/x && train --resume --out runs/x`
+    continues it. Without `with_buffer` the replay buffer (tens of MB) stays behind and the meta
+    says so (`buffer_saved: false`: a resume refills it). `step` defaults to the run's latest."""
+    run, out = Path(run), Path(out)
+    root = run / "checkpoints"
+    src = resolve(run, prefer="latest") if step is None else root / f"ckpt-{step:09d}"
+    if not (src / "trainer_state.pt").exists():
+        raise CheckpointError(f"{src} is not a resumable checkpoint of {run} (no trainer_state.pt)")
+    if (out / "checkpoints").exists():
+        raise CheckpointError(f"{out} already holds a shipped run; choose another --out or remove it")
+    folder, _, _, meta = load_checkpoint(src)
+    meta = {**meta, "buffer_saved": bool(with_buffer and (folder / "buffer.npz").exists())}
+    dst = out / "checkpoints" / folder.name
+    dst.mkdir(parents=True)
+    for name in ("weights.pt", "config.yaml", "trainer_state.pt") + (("buffer.npz",) if meta["buffer_saved"] else ()):
+        shutil.copy2(folder / name, dst / name)
+    _write_json(dst / "meta.json", meta)
+    _write_json(out / "checkpoints" / "latest.json",
+                {"format_version": FORMAT_VERSION, "path": folder.name, "step": meta["step"]})
+    shutil.copy2(folder / "weights.pt", out / "weights.pt")
+    _write_json(out / "meta.json", meta)
+    # the run's config.yaml (what a resume reads; it differs from the checkpoint's in runtime keys at
+    # most) and progress.csv (what a resume appends to)
+    shutil.copy2(run / "config.yaml" if (run / "config.yaml").exists() else folder / "config.yaml", out / "config.yaml")
+    if (run / "progress.csv").exists():
+        shutil.copy2(run / "progress.csv", out / "progress.csv")
+    return out
+
+
 def config_dict(cfg: Config) -> dict:
     return config_to_dict(cfg)

@@ -57,6 +57,14 @@ def add_parser(subparsers) -> None:
     t.add_argument("--no-progress", action="store_true")
     t.set_defaults(func=run_train)
 
+    s = subparsers.add_parser("ship", help="copy a run's checkpoint into a folder to commit (weights at the top, "
+                                           "resumable, without its replay buffer unless --with-buffer)")
+    s.add_argument("--run", required=True, help="run folder (as given to train --out)")
+    s.add_argument("--out", type=out_dir, required=True, help="new folder, e.g. models/checkpoints/<variant>")
+    s.add_argument("--step", type=int, default=None, help="which ckpt-<step> (default: the run's latest)")
+    s.add_argument("--with-buffer", action="store_true", help="also copy the replay buffer (buffer.npz)")
+    s.set_defaults(func=run_ship)
+
     e = subparsers.add_parser("eval", help="evaluate a checkpoint: success rate, per-category table, histogram")
     e.add_argument("--checkpoint", required=True, help="checkpoint folder, its weights.pt, or a run folder")
     e.add_argument("--variant", default=None, help="env variant (default: the one it was trained on)")
@@ -190,6 +198,20 @@ def run_train(args: argparse.Namespace) -> int:
         print(f"hacman-drake train: interrupted at step {summary['env_steps']}; checkpoint written. Continue with "
               f"`hacman-drake train --resume --out {out}`", file=sys.stderr)
         return 130
+    return 0
+
+
+def run_ship(args: argparse.Namespace) -> int:
+    from hacman_drake.learning.checkpoint import CheckpointError, ship
+
+    try:
+        out = ship(args.run, args.out, step=args.step, with_buffer=args.with_buffer)
+    except CheckpointError as err:
+        return _fail("ship", str(err))
+    meta = json.loads((out / "meta.json").read_text())
+    print(f"shipped {args.run} step {meta['step']} ({meta['variant']}) to {out}; buffer "
+          f"{'included' if meta['buffer_saved'] else 'left out (a resume refills it)'}; resume with "
+          f"`cp -r {out} runs/NAME && hacman-drake train --resume --out runs/NAME`")
     return 0
 
 

@@ -239,3 +239,34 @@ def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp
     capsys.readouterr()
     assert cli.main(["train", "--resume", "--steps", "80", "--out", str(out), "--set", "algo.lr=0.01", *common]) == 2
     assert "train.torch_threads" in capsys.readouterr().err
+
+
+def test_ship_writes_a_run_to_commit_that_evaluates_and_resumes_without_its_buffer(tmp_path, tiny_cfg, capsys):
+    import shutil
+
+    from hacman_drake.learning.configs import save_config
+
+    save_config(tiny_cfg, tmp_path / "tiny.yaml")
+    run = tmp_path / "run"
+    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(run),
+                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    assert (run / "checkpoints" / "ckpt-000000040" / "buffer.npz").exists()
+    shipped = tmp_path / "models" / "toy"
+    assert cli.main(["ship", "--run", str(run), "--out", str(shipped)]) == 0
+    assert not list(shipped.rglob("buffer.npz"))
+    assert json.loads((shipped / "meta.json").read_text())["buffer_saved"] is False
+    assert json.loads((shipped / "checkpoints" / "ckpt-000000040" / "meta.json").read_text())["buffer_saved"] is False
+    assert ckpt.resolve(shipped) == shipped and ckpt.resolve(shipped, prefer="latest").name == "ckpt-000000040"
+    agent, cfg, meta = ckpt.load_policy(shipped)
+    assert meta["step"] == 40 and cfg == tiny_cfg
+    # a copy resumes, with an empty buffer that refills
+    x = tmp_path / "x"
+    shutil.copytree(shipped, x)
+    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(x), *common]) == 0
+    assert json.loads((x / "checkpoints" / "latest.json").read_text())["step"] == 60
+    assert len(list(csv.DictReader(open(x / "progress.csv")))) > len(list(csv.DictReader(open(shipped / "progress.csv"))))
+    capsys.readouterr()
+    assert cli.main(["ship", "--run", str(run), "--out", str(shipped)]) == 2
+    assert "already holds" in capsys.readouterr().err
+    assert cli.main(["ship", "--run", str(run), "--out", str(tmp_path / "y"), "--step", "7"]) == 2
