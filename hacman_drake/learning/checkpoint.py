@@ -37,6 +37,11 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def _write_pointer(pointer: Path, folder_name: str, step: int) -> None:
+    """latest.json / best.json: which checkpoint folder is current (written last, atomically)."""
+    _write_json(pointer, {"format_version": FORMAT_VERSION, "path": folder_name, "step": step})
+
+
 def save_checkpoint(ckpt_root: str | Path, kind: str, step: int, cfg: Config, weights: dict[str, Any],
                     meta: dict[str, Any], trainer_state: dict | None = None, buffer=None, keep: int = 2) -> Path:
     """Write a complete checkpoint folder under a temp name, rename it, then move the pointer.
@@ -61,7 +66,7 @@ def save_checkpoint(ckpt_root: str | Path, kind: str, step: int, cfg: Config, we
         if final.exists():
             shutil.rmtree(final)
         os.replace(tmp, final)
-        _write_json(pointer, {"format_version": FORMAT_VERSION, "path": final.name, "step": step})
+        _write_pointer(pointer, final.name, step)
     except (OSError, RuntimeError) as err:  # full disk, quota, I/O error (torch wraps some as RuntimeError)
         shutil.rmtree(tmp, ignore_errors=True)
         for stray in root.glob(f".{pointer.name}.tmp*"):
@@ -193,8 +198,7 @@ def ship(run: str | Path, out: str | Path, step: int | None = None, with_buffer:
     continues it. Without `with_buffer` the replay buffer (tens of MB) stays behind and the meta
     says so (`buffer_saved: false`: a resume refills it). `step` defaults to the run's latest."""
     run, out = Path(run), Path(out)
-    root = run / "checkpoints"
-    src = resolve(run, prefer="latest") if step is None else root / f"ckpt-{step:09d}"
+    src = resolve(run, prefer="latest") if step is None else run / "checkpoints" / f"ckpt-{step:09d}"
     if not (src / "trainer_state.pt").exists():
         raise CheckpointError(f"{src} is not a resumable checkpoint of {run} (no trainer_state.pt)")
     if (out / "checkpoints").exists():
@@ -206,8 +210,7 @@ def ship(run: str | Path, out: str | Path, step: int | None = None, with_buffer:
     for name in ("weights.pt", "config.yaml", "trainer_state.pt") + (("buffer.npz",) if meta["buffer_saved"] else ()):
         shutil.copy2(folder / name, dst / name)
     _write_json(dst / "meta.json", meta)
-    _write_json(out / "checkpoints" / "latest.json",
-                {"format_version": FORMAT_VERSION, "path": folder.name, "step": meta["step"]})
+    _write_pointer(out / "checkpoints" / "latest.json", folder.name, meta["step"])
     shutil.copy2(folder / "weights.pt", out / "weights.pt")
     _write_json(out / "meta.json", meta)
     # the run's config.yaml (what a resume reads; it differs from the checkpoint's in runtime keys at

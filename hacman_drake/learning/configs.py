@@ -6,7 +6,6 @@ contact mode) so that they run through the same classes rather than copies of th
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -357,12 +356,7 @@ RUNTIME_KEYS = ("train.torch_threads", "train.compile", "train.log_every", "trai
 
 def same_learning(a: Config, b: Config) -> bool:
     """a == b but for RUNTIME_KEYS: a run may resume under b."""
-    a, b = copy.deepcopy(a), copy.deepcopy(b)
-    for cfg in (a, b):
-        for key in RUNTIME_KEYS:
-            section, name = key.split(".")
-            setattr(getattr(cfg, section), name, None)
-    return a == b
+    return set(changed_values(a, b)) <= set(RUNTIME_KEYS)
 
 
 # Keys that change what the networks see of a point cloud (how many points, how they are sampled
@@ -389,10 +383,10 @@ def flat_items(cfg: Config) -> dict[str, Any]:
     return out
 
 
-def changed_keys(a: Config, b: Config, sections: tuple[str, ...] = ()) -> list[str]:
-    """Dotted keys whose value differs between a and b (within `sections` when given)."""
+def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict[str, list[Any]]:
+    """{dotted key: [a's value, b's value]} where they differ (within `sections` when given)."""
     fa, fb = flat_items(a), flat_items(b)
-    return [k for k in fa if fa[k] != fb[k] and (not sections or k.split(".")[0] in sections)]
+    return {k: [fa[k], fb[k]] for k in fa if fa[k] != fb[k] and (not sections or k.split(".")[0] in sections)}
 
 
 # Keys added after FORMAT_VERSION 1 was fixed, whose default reproduces what runs did before them;

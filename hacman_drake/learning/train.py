@@ -32,8 +32,8 @@ import torch
 from hacman_drake.learning import checkpoint as ckpt
 from hacman_drake.learning.agents import buffer_dims, env_options, make_agent, make_policy, stored_action
 from hacman_drake.learning.collect import Collector, make_collector
-from hacman_drake.learning.configs import (OBSERVATION_KEYS, RUNTIME_KEYS, Config, changed_keys, flat_items,
-                                           same_learning, save_config, sync_action)
+from hacman_drake.learning.configs import (OBSERVATION_KEYS, RUNTIME_KEYS, Config, changed_values, same_learning,
+                                           save_config, sync_action)
 from hacman_drake.learning.evaluate import run_episodes, summarize
 from hacman_drake.learning.hybrid_td3 import Batch
 from hacman_drake.learning.networks import ObsBatch
@@ -298,7 +298,7 @@ class Trainer:
         a denser observation, but then the buffer cannot follow. Counters start at 0; the origin, and
         the keys that changed, are recorded in every checkpoint's meta."""
         folder, cfg, weights, meta = ckpt.load_checkpoint(path, prefer="latest")
-        changed = changed_keys(cfg, self.cfg, ("network", "obs", "action"))
+        changed = changed_values(cfg, self.cfg, ("network", "obs", "action"))
         fixed = [k for k in changed if k not in OBSERVATION_KEYS]
         if fixed:
             raise ckpt.CheckpointError(f"--init-from {folder}: {', '.join(fixed)} differ from this run's config "
@@ -324,8 +324,7 @@ class Trainer:
             loaded = len(self.buffer)
         self.init_record = {"checkpoint": str(folder), "step": meta.get("step"), "variant": meta.get("variant"),
                             "optimiser": optimiser, "buffer_transitions": loaded,
-                            **({"changed": {k: [flat_items(cfg)[k], flat_items(self.cfg)[k]] for k in changed}}
-                               if changed else {})}
+                            **({"changed": changed} if changed else {})}
 
     # ------------------------------------------------------------------ loop
     def run(self) -> dict:

@@ -148,16 +148,24 @@ def test_a_shipped_folder_evaluates_its_weights_and_resumes_its_run(tmp_path):
     assert ckpt.resolve(ship, prefer="latest") == ship / "checkpoints" / "ckpt-000000100"
 
 
+CLI_COMMON = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
+
+
+def _train_tiny(tmp_path, cfg, name: str, steps: int):
+    """`hacman-drake train` of the toy env under `cfg` into tmp_path/name (the run folder)."""
+    from hacman_drake.learning.configs import save_config
+
+    save_config(cfg, tmp_path / "tiny.yaml")
+    out = tmp_path / name
+    assert cli.main(["train", "--variant", "toy-planar", "--steps", str(steps), "--out", str(out),
+                     "--config", str(tmp_path / "tiny.yaml"), *CLI_COMMON]) == 0
+    return out
+
+
 def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_path, tiny_cfg, capsys):
     """`train --init-from A --init-buffer`: run B begins with A's weights, optimiser moments and
     transitions, counts its own steps from 0 and records where it came from; bad pairings fail clearly."""
-    from hacman_drake.learning.configs import save_config
-
-    save_config(tiny_cfg, tmp_path / "tiny.yaml")
-    a = tmp_path / "a"
-    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
-    assert cli.main(["train", "--variant", "toy-planar", "--steps", "50", "--out", str(a),
-                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    a = _train_tiny(tmp_path, tiny_cfg, "a", 50)
     state_a = torch.load(a / "checkpoints" / "ckpt-000000050" / "trainer_state.pt", weights_only=True)
 
     opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "b0", total_steps=10, num_workers=2,
@@ -171,34 +179,28 @@ def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_pa
 
     b = tmp_path / "b"
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "20", "--out", str(b), "--init-from", str(a),
-                     "--init-buffer", "--set", "algo.initial_steps=0", *common]) == 0
+                     "--init-buffer", "--set", "algo.initial_steps=0", *CLI_COMMON]) == 0
     meta = json.loads((b / "checkpoints" / "ckpt-000000020" / "meta.json").read_text())
     assert meta["init_from"]["step"] == 50 and meta["init_from"]["buffer_transitions"] == 50
     assert meta["init_from"]["optimiser"] is True
     # resuming B keeps the record
-    assert cli.main(["train", "--resume", "--steps", "30", "--out", str(b), *common]) == 0
+    assert cli.main(["train", "--resume", "--steps", "30", "--out", str(b), *CLI_COMMON]) == 0
     meta = json.loads((b / "checkpoints" / "ckpt-000000030" / "meta.json").read_text())
     assert meta["init_from"]["step"] == 50
     capsys.readouterr()
     # networks of another size, a buffer without --init-from, --init-from on a resume: one-line errors
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "20", "--out", str(tmp_path / "c"),
-                     "--init-from", str(a), "--set", "network.backbone.sa1_mlp=[8,32]", *common]) == 2
+                     "--init-from", str(a), "--set", "network.backbone.sa1_mlp=[8,32]", *CLI_COMMON]) == 2
     assert "network.backbone.sa1_mlp" in capsys.readouterr().err
-    assert cli.main(["train", "--variant", "toy-planar", "--out", str(tmp_path / "d"), "--init-buffer", *common]) == 2
-    assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *common]) == 2
+    assert cli.main(["train", "--variant", "toy-planar", "--out", str(tmp_path / "d"), "--init-buffer", *CLI_COMMON]) == 2
+    assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *CLI_COMMON]) == 2
 
 
 def test_a_run_fine_tunes_another_runs_networks_at_a_denser_observation(tmp_path, tiny_cfg, capsys):
     """`train --init-from A --set obs.num_object_points=...`: the parameters are shaped by the widths,
     not by the point count or the sampling plan, so A's weights start B at a denser observation; A's
     buffer (observations and FPS plans of A's size) cannot follow, and that fails in one line."""
-    from hacman_drake.learning.configs import save_config
-
-    save_config(tiny_cfg, tmp_path / "tiny.yaml")
-    a = tmp_path / "a"
-    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
-    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(a),
-                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    a = _train_tiny(tmp_path, tiny_cfg, "a", 40)
     state_a = torch.load(a / "checkpoints" / "ckpt-000000040" / "trainer_state.pt", weights_only=True)
     n_obj = tiny_cfg.obs.num_object_points
     denser = ["--set", f"obs.num_object_points={2 * n_obj}", "--set", "network.backbone.sa1_ratio=0.5",
@@ -212,45 +214,35 @@ def test_a_run_fine_tunes_another_runs_networks_at_a_denser_observation(tmp_path
     # it learns at the new size: steps with updates run, checkpoint and resume
     b = tmp_path / "b"
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "30", "--out", str(b), "--init-from", str(a),
-                     "--set", "algo.initial_steps=0", *denser, *common]) == 0
+                     "--set", "algo.initial_steps=0", *denser, *CLI_COMMON]) == 0
     meta = json.loads((b / "checkpoints" / "ckpt-000000030" / "meta.json").read_text())
     assert meta["init_from"]["changed"]["obs.num_object_points"] == [n_obj, 2 * n_obj]
     assert set(meta["init_from"]["changed"]) == {"obs.num_object_points", "network.backbone.sa1_ratio",
                                                  "network.precision"}
-    assert cli.main(["train", "--resume", "--steps", "40", "--out", str(b), *common]) == 0
+    assert cli.main(["train", "--resume", "--steps", "40", "--out", str(b), *CLI_COMMON]) == 0
     capsys.readouterr()
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "10", "--out", str(tmp_path / "c"),
-                     "--init-from", str(a), "--init-buffer", *denser, *common]) == 2
+                     "--init-from", str(a), "--init-buffer", *denser, *CLI_COMMON]) == 2
     assert "buffer cannot be reused" in capsys.readouterr().err
 
 
 def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp_path, tiny_cfg, capsys):
-    from hacman_drake.learning.configs import load_config, save_config
+    from hacman_drake.learning.configs import load_config
 
-    save_config(tiny_cfg, tmp_path / "tiny.yaml")
-    out = tmp_path / "run"
-    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
-    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(out),
-                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    out = _train_tiny(tmp_path, tiny_cfg, "run", 40)
     assert cli.main(["train", "--resume", "--steps", "60", "--out", str(out), "--set", "train.torch_threads=2",
-                     *common]) == 0
+                     *CLI_COMMON]) == 0
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["step"] == 60
     assert load_config(out / "config.yaml", complete=True).train.torch_threads == 2  # kept for later resumes
     capsys.readouterr()
-    assert cli.main(["train", "--resume", "--steps", "80", "--out", str(out), "--set", "algo.lr=0.01", *common]) == 2
+    assert cli.main(["train", "--resume", "--steps", "80", "--out", str(out), "--set", "algo.lr=0.01", *CLI_COMMON]) == 2
     assert "train.torch_threads" in capsys.readouterr().err
 
 
 def test_ship_writes_a_run_to_commit_that_evaluates_and_resumes_without_its_buffer(tmp_path, tiny_cfg, capsys):
     import shutil
 
-    from hacman_drake.learning.configs import save_config
-
-    save_config(tiny_cfg, tmp_path / "tiny.yaml")
-    run = tmp_path / "run"
-    common = ["--workers", "2", "--in-process", "--no-progress", "--device", "cpu"]
-    assert cli.main(["train", "--variant", "toy-planar", "--steps", "40", "--out", str(run),
-                     "--config", str(tmp_path / "tiny.yaml"), *common]) == 0
+    run = _train_tiny(tmp_path, tiny_cfg, "run", 40)
     assert (run / "checkpoints" / "ckpt-000000040" / "buffer.npz").exists()
     shipped = tmp_path / "models" / "toy"
     assert cli.main(["ship", "--run", str(run), "--out", str(shipped)]) == 0
@@ -263,7 +255,7 @@ def test_ship_writes_a_run_to_commit_that_evaluates_and_resumes_without_its_buff
     # a copy resumes, with an empty buffer that refills
     x = tmp_path / "x"
     shutil.copytree(shipped, x)
-    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(x), *common]) == 0
+    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(x), *CLI_COMMON]) == 0
     assert json.loads((x / "checkpoints" / "latest.json").read_text())["step"] == 60
     assert len(list(csv.DictReader(open(x / "progress.csv")))) > len(list(csv.DictReader(open(shipped / "progress.csv"))))
     capsys.readouterr()
