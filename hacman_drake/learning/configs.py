@@ -293,7 +293,21 @@ def cpu() -> Config:
     return cfg
 
 
-NAMED_CONFIGS = {"paper": Config, "cpu": cpu, "cpu-small": cpu_small}
+def paper() -> Config:
+    """The paper's hyperparameters (Appendix B) and PyG PointNet++ sizes, run in bf16 autocast with
+    the networks compiled: 1.34 s per update at 400+400 points on 2 CPU threads, against 3.95 s in
+    bf16 eager and 4.04 s in fp32 compiled (same quiet machine, 2026-12-14; learning/README.md).
+    Weights, optimiser state, targets and losses stay fp32 (tests/learning/test_precision.py
+    compares the paper-sized networks' Q values and gradients in both precisions).
+    `--set network.precision=fp32 --set train.compile=false` runs it as the paper did.
+    """
+    cfg = Config()
+    cfg.network.precision = "bf16"
+    cfg.train.compile = True
+    return cfg
+
+
+NAMED_CONFIGS = {"paper": paper, "cpu": cpu, "cpu-small": cpu_small}
 
 # Ablations (App. C) and baselines (App. B) as overrides on any named config; same trainer, env and
 # executor, no copies. The baselines' values are the paper's baseline table where it differs from

@@ -257,7 +257,10 @@ class SetAbstraction(nn.Module):
     activations are recomputed in backward instead of stored), which costs one extra chunk
     forward and keeps the working set small. Small activations (under ~8M values) are not
     chunked: there the extra ops cost more than the traffic saved. chunk_rows=0 computes
-    everything at once (the default on CUDA, where memory bandwidth is not the limit).
+    everything at once (the default on CUDA, where memory bandwidth is not the limit, and under
+    torch.compile, which fuses the pair work so the traffic chunking saves is not there: at paper
+    sizes compiled in bf16 unchunked 1.34 s/update vs 3.95 s eager chunked; compiling the chunk
+    loop with its checkpoints gave no figure within 7 min).
     """
 
     def __init__(self, in_ch: int, channels: list[int], chunk_rows: int | None = None):
@@ -277,7 +280,7 @@ class SetAbstraction(nn.Module):
         hc_bmc = self.lin_p(center_bm3)
         b, m, k = nbr_bmk.shape
         width = max(l.out_features for l in self.rest if isinstance(l, nn.Linear)) if len(self.rest) else hc_bmc.shape[-1]
-        rows = self.chunk_rows
+        rows = 0 if torch.compiler.is_compiling() else self.chunk_rows
         if rows is None:  # chunk only activations over ~8M values (32 MB fp32), into ~1M-value chunks
             rows = (1 << 20) // width if x_bnc.device.type == "cpu" and b * m * k * width > (8 << 20) else 0
         step = max(1, rows // max(1, b * k)) if rows > 0 else m
