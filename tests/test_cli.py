@@ -35,3 +35,21 @@ def test_run_closes_the_loop_in_one_simulator(tmp_path, capsys):
 def test_run_pictures_tilt_says_when_no_push_tipped_the_object(tmp_path, capsys):
     assert main(["run", "--policy", "scripted", "--episodes", "1", "--pictures", "tilt", "--out", str(tmp_path)]) == 0
     assert "no episode tilted the object" in capsys.readouterr().out
+
+
+def test_run_and_crosscheck_take_the_checkpoints_variant_and_its_object_set(tmp_path, capsys):
+    """A new user runs a 6D checkpoint with no --variant: the episodes have 6D goals on the
+    variant's objects (it used to run single-planar on the cube whatever the checkpoint was)."""
+    from hacman_drake.learning.checkpoint import checkpoint_variant
+    from hacman_drake.twin.crosscheck import CrosscheckConfig
+
+    ckpt = "models/checkpoints/single-6d"
+    assert checkpoint_variant(ckpt) == "single-6d"
+    assert checkpoint_variant(tmp_path) is None  # no checkpoint there: the caller's default applies
+    assert main(["run", "--checkpoint", ckpt, "--episodes", "1", "--max-steps", "1", "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "run_results.json").read_text())
+    assert (res["variant"], res["object_set"]) == ("single-6d", "single-cube")
+    assert "variant single-6d" in capsys.readouterr().out
+    cc = CrosscheckConfig(policy="checkpoint", checkpoint=ckpt)
+    assert (cc.variant, cc.object_set) == ("single-6d", "single-cube")
+    assert CrosscheckConfig(variant="all-6d").object_set == "train"

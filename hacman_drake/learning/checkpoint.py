@@ -144,6 +144,15 @@ def resolve(path: str | Path, prefer: str = "best") -> Path:
     raise CheckpointError(f"no checkpoint found in {str(path)!r} (expected weights.pt, or checkpoints/latest.json)")
 
 
+def checkpoint_variant(path: str | Path) -> str | None:
+    """The variant a checkpoint was trained on (its meta.json), or None when it does not say or
+    cannot be read (a bad checkpoint is then reported where its policy loads)."""
+    try:
+        return json.loads((resolve(path) / "meta.json").read_text()).get("variant")
+    except (CheckpointError, OSError, json.JSONDecodeError, AttributeError):
+        return None
+
+
 def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict, dict]:
     """(folder, config, weights, meta); raises CheckpointError with the reason when unusable."""
     folder = resolve(path, prefer)

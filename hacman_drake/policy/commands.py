@@ -15,8 +15,10 @@ def add_parser(subparsers) -> None:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--checkpoint", help="checkpoint folder (default: the shipped single-cube checkpoint)")
     src.add_argument("--policy", choices=["scripted"], help="use the scripted push instead of a checkpoint")
-    p.add_argument("--object", default="cube", help="object name or object-set name")
-    p.add_argument("--variant", default="single-planar", help="task variant (planar / 6D goals)")
+    p.add_argument("--object", default=None,
+                   help="object name or object-set name (default: the set the variant trains on)")
+    p.add_argument("--variant", default=None,
+                   help="task variant, planar or 6D goals (default: the checkpoint's own, from its meta.json; else single-planar)")
     p.add_argument("--episodes", type=positive_int, default=10)
     p.add_argument("--max-steps", type=positive_int, default=10)
     p.add_argument("--seed", type=int, default=0,
@@ -66,9 +68,20 @@ def run_command(args: argparse.Namespace) -> int:
     from hacman_drake.learning.checkpoint import CheckpointError
     from hacman_drake.task.clutter import ClutterError
 
+    if args.variant is None:
+        from hacman_drake.learning.checkpoint import checkpoint_variant
+
+        path = args.checkpoint if args.policy is None else None
+        trained = checkpoint_variant(path) if path else None
+        args.variant = trained if trained in VARIANT_CONFIGS else "single-planar"
+        if trained is not None and trained != args.variant:
+            print(f"hacman-drake run: {path} was trained on {trained!r}, which `run` does not build; "
+                  f"running {args.variant} (pass --variant)", file=sys.stderr)
     if args.variant not in VARIANT_CONFIGS:
         print(f"hacman-drake run: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}", file=sys.stderr)
         return 2
+    if args.object is None:
+        args.object = VARIANT_CONFIGS[args.variant].get("object_set", "single-cube")
     try:
         return _run_episodes(args)
     except (CheckpointError, ConfigError, ClutterError) as err:

@@ -20,7 +20,8 @@ def add_parser(subparsers) -> None:
     who.add_argument("--checkpoint", type=str, default=None, help="greedy policy from a HACMan checkpoint folder")
     who.add_argument("--policy", choices=["scripted", "random"], default=None,
                      help="scripted push policy (default), or seeded random pushes (long episodes)")
-    p.add_argument("--object-set", default="single-cube")
+    p.add_argument("--object-set", default=None,
+                   help="object set (default: the one the variant trains on: the cube for single-*, the train split for all-6d)")
     p.add_argument("--episodes", type=positive_int, default=20)
     p.add_argument("--variant", default=None,
                    help="task variant (default: the checkpoint's own, from its meta.json; else single-planar)")

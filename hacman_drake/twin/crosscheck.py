@@ -27,6 +27,7 @@ import numpy as np
 
 from hacman_drake.control.primitive import PrimitiveCommand
 from hacman_drake.policy.decision import Decision, Policy
+from hacman_drake.envs import variant_object_set
 from hacman_drake.poses import GOAL_TURN_DEG, pose_error, turn_over_deg
 from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
@@ -34,20 +35,10 @@ ENGINES = ("drake", "mujoco")
 TURN_OVER_DEG = 60.0  # a push that turns the object over by this much tipped or flipped it
 
 
-def checkpoint_variant(checkpoint: str) -> str | None:
-    """The variant a checkpoint was trained on (its meta.json), or None when it does not say."""
-    try:
-        from hacman_drake.learning.checkpoint import load_checkpoint
-
-        return load_checkpoint(checkpoint)[3].get("variant")
-    except Exception:  # noqa: BLE001 - a bad checkpoint is reported when the policy loads
-        return None
-
-
 @dc.dataclass
 class CrosscheckConfig:
     variant: str | None = None  # None: the checkpoint's variant, else single-planar
-    object_set: str = "single-cube"
+    object_set: str | None = None  # None: the set the variant trains on
     episodes: int = 20
     seed: int = 0
     policy: str = "scripted"  # scripted | random | checkpoint
@@ -57,7 +48,11 @@ class CrosscheckConfig:
 
     def __post_init__(self) -> None:
         if self.variant is None:
+            from hacman_drake.learning.checkpoint import checkpoint_variant  # torch only when asked
+
             self.variant = (checkpoint_variant(self.checkpoint) if self.checkpoint else None) or "single-planar"
+        if self.object_set is None:
+            self.object_set = variant_object_set(self.variant)
 
 
 @dc.dataclass
