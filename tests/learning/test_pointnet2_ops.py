@@ -1,5 +1,7 @@
 """Dense sampling operators against brute-force references (padding respected)."""
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -125,6 +127,38 @@ def test_chunked_set_abstraction_equals_unchunked_with_gradients():
     torch.testing.assert_close(grads[0][0], grads[1][0])
     torch.testing.assert_close(grads[0][1], grads[1][1])
     for a, b in zip(grads[0][2], grads[1][2]):
+        torch.testing.assert_close(a, b)
+
+
+def test_compiled_set_abstraction_runs_unchunked_with_the_same_values_and_gradients():
+    """Under torch.compile the pair MLP is one fused pass (no chunk loop of checkpoints to trace):
+    same output and gradients as the eager chunked module, and its graph has no checkpoint."""
+    from hacman_drake.learning.pointnet2 import SetAbstraction
+
+    torch.manual_seed(0)
+    pos, valid = _cloud(6, b=2, n=50)
+    centers = pos[:, :9]
+    nbr, _ = ball_query(pos, valid, centers, 0.4, 5)
+    torch.manual_seed(1)
+    eager = SetAbstraction(4, [8, 6], chunk_rows=20)  # 2 centres per chunk: 5 checkpointed chunks
+    compiled = copy.deepcopy(eager)
+    seen = []
+
+    def count_chunks(gm, example_inputs):  # a dynamo backend that records the traced graph
+        seen.append(sum(1 for n in gm.graph.nodes if "checkpoint" in str(n.target)))
+        return gm.forward
+
+    compiled.compile(backend=count_chunks, dynamic=False)
+    out = []
+    for sa in (eager, compiled):
+        x = torch.randn(2, 50, 4, generator=torch.Generator().manual_seed(2), requires_grad=True)
+        y = sa(x, pos, centers, nbr)
+        y.square().sum().backward()
+        out.append((y.detach(), x.grad.clone(), [p.grad.clone() for p in sa.parameters()]))
+    assert seen == [0]
+    torch.testing.assert_close(out[0][0], out[1][0])
+    torch.testing.assert_close(out[0][1], out[1][1])
+    for a, b in zip(out[0][2], out[1][2]):
         torch.testing.assert_close(a, b)
 
 
