@@ -113,6 +113,8 @@ class ActorMap(nn.Module):
         return a * self.used_pd
 
     def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+        if not self.query:
+            plan.up1()  # the lazy k-NN map, built here and not inside the (compiled) backbone
         with autocast(x_bnc.device, self.precision):
             f_bnc, g_bc = (self.backbone.query_features if self.query else self.backbone)(x_bnc, plan)
             if self.per_point:
@@ -144,11 +146,20 @@ class CriticMap(nn.Module):
 
     def features(self, x_bnc: torch.Tensor, plan: SamplingPlan, points_br: torch.Tensor | None = None) -> torch.Tensor:
         """Per-point features at plan.out_cols, or at `points_br` only (B, r full-point indices);
-        in bf16 under bf16 precision (they only feed the Q heads)."""
-        with autocast(x_bnc.device, self.precision):
-            if self.query:
+        in bf16 under bf16 precision (they only feed the Q heads).
+
+        The plan's k-NN maps are built here, eagerly: a numba search inside a compiled backbone
+        is a graph break (5 per critic pass at 400+400 points), which splits its fused kernels."""
+        if self.query:
+            with autocast(x_bnc.device, self.precision):
                 return self.backbone.query_features(x_bnc, plan, points_br)[0]
-            return self.backbone(x_bnc, plan, points_br)[0]
+        if points_br is None:
+            plan.up1()
+            with autocast(x_bnc.device, self.precision):
+                return self.backbone(x_bnc, plan)[0]
+        up_at = plan.up1_at(points_br)
+        with autocast(x_bnc.device, self.precision):
+            return self.backbone(x_bnc, plan, points_br, up_at)[0]
 
     def _heads(self, heads, f: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
         """Per-primitive Q: f (..., C), a (..., P, D) -> (..., P)."""

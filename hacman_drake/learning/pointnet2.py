@@ -358,10 +358,11 @@ class PointNet2Seg(nn.Module):
         pos = plan.pos0_bn3[:, plan.out_cols] if points_br is None else gather_points(plan.pos0_bn3, points_br)
         return torch.cat([g_bc.unsqueeze(1).expand(-1, pos.shape[1], -1), pos.to(g_bc.dtype)], -1), g_bc
 
-    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan,
-                points_br: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan, points_br: torch.Tensor | None = None,
+                up_at: tuple[torch.Tensor, torch.Tensor] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-point features at plan.out_cols, or only at `points_br` (B, r full-point indices):
-        the last FP layer is the only per-point one, so that is all that changes."""
+        the last FP layer is the only per-point one, so that is all that changes. `up_at`: the
+        plan's interpolation at `points_br` when the caller has it (`plan.up1_at(points_br)`)."""
         p = plan
         x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
         x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
@@ -373,7 +374,7 @@ class PointNet2Seg(nn.Module):
             up_idx, up_w = p.up1()
             x0 = x_bnc[:, p.out_cols]
         else:
-            up_idx, up_w = p.up1_at(points_br)
+            up_idx, up_w = up_at if up_at is not None else p.up1_at(points_br)
             x0 = gather_points(x_bnc, points_br)
         h0 = self.fp1(torch.cat([interpolate(h1, up_idx, up_w), x0], dim=-1))
         return h0, g_bc

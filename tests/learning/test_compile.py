@@ -32,8 +32,14 @@ def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     assert compile_agent(compiled)
     assert compiled.critic_target.backbone._compiled_call_impl is not None  # what Module.compile sets
     batch = _batch(cfg)
+    from torch._dynamo.utils import counters
+
+    counters.clear()
     for _ in range(3):  # critic, actor and target updates
         le, lc = eager.update(batch), compiled.update(batch)
+    # each network pass is one graph: the plan's numba k-NN searches run before the compiled
+    # backbones (inside, each was a break that split the fused kernels: 15 graphs -> 4 at 400+400)
+    assert sum(counters["graph_break"].values()) == 0, dict(counters["graph_break"])
     assert lc["critic_loss"] == pytest.approx(le["critic_loss"], rel=1e-3, abs=1e-5)
     assert lc["actor_loss"] == pytest.approx(le["actor_loss"], rel=1e-3, abs=1e-5)
     for (name, pe), pc in zip(eager.state_dict()["critic"].items(), compiled.state_dict()["critic"].values()):
