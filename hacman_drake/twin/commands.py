@@ -27,6 +27,9 @@ def add_parser(subparsers) -> None:
                    help="task variant (default: the checkpoint's own, from its meta.json; else single-planar)")
     p.add_argument("--closed-loop-only", action="store_true",
                    help="only the closed-loop episodes in both engines (no open-loop replays; ~4x faster)")
+    p.add_argument("--replay-modes", nargs="+", default=None, choices=("command", "resync", "action"),
+                   help="open-loop replays to run: command, resync (the same push from the same pose; pairs "
+                        "turn-overs per push), action (default: all three)")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="env override for both engines, e.g. scene_objects=5 for a cluttered bin (repeatable)")
@@ -48,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         checkpoint=args.checkpoint,
         env_overrides=env_opts(args.env_opt),
         replays=not args.closed_loop_only,
+        **({"replay_modes": tuple(args.replay_modes)} if args.replay_modes else {}),
     )
     if config.episodes < 1:
         print("crosscheck: --episodes must be at least 1", file=sys.stderr)

@@ -32,6 +32,7 @@ from hacman_drake.poses import GOAL_TURN_DEG, pose_error, turn_over_deg
 from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
 ENGINES = ("drake", "mujoco")
+REPLAY_MODES = ("command", "resync", "action")
 TURN_OVER_DEG = 60.0  # a push that turns the object over by this much tipped or flipped it
 
 
@@ -45,12 +46,16 @@ class CrosscheckConfig:
     checkpoint: str | None = None
     env_overrides: dict = dc.field(default_factory=dict)  # make_env overrides, e.g. scene_objects=5
     replays: bool = True  # False: closed loop only (no open-loop replays; ~4x cheaper)
+    replay_modes: tuple[str, ...] = REPLAY_MODES
 
     def __post_init__(self) -> None:
         if self.variant is None:
             from hacman_drake.learning.checkpoint import checkpoint_variant  # torch only when asked
 
             self.variant = (checkpoint_variant(self.checkpoint) if self.checkpoint else None) or "single-planar"
+        unknown = set(self.replay_modes) - set(REPLAY_MODES)
+        if unknown:
+            raise ValueError(f"replay modes {sorted(unknown)} unknown; known: {', '.join(REPLAY_MODES)}")
         if self.object_set is None:
             self.object_set = variant_object_set(self.variant)
 
@@ -102,6 +107,10 @@ class ReplayStep:
     executed_source: bool
     executed_replay: bool
     substituted: bool  # action mode: the index was not an object point in the replaying cloud
+    # resync mode: how far the push turned the object over in the recording engine and in the
+    # replaying one, from the same pre-step pose (NaN in the other modes, whose start poses differ)
+    turn_over_source_deg: float = float("nan")
+    turn_over_replay_deg: float = float("nan")
 
 
 def paired_outcomes(result: "CrosscheckResult") -> dict:
@@ -203,9 +212,10 @@ def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
     out = []
     for k, s in enumerate(source.steps):
         substituted = False
+        X_before = source.X_WO0 if k == 0 else source.steps[k - 1].X_WO
         if mode in ("command", "resync"):
             if mode == "resync":
-                backend.set_object_pose(source.X_WO0 if k == 0 else source.steps[k - 1].X_WO)  # at rest
+                backend.set_object_pose(X_before)  # at rest
                 scene = source.X_WS0 if k == 0 else source.steps[k - 1].X_WS
                 if scene:  # the clutter too
                     backend.world.set_scene_object_poses(scene)
@@ -218,8 +228,10 @@ def replay(env, source: Episode, mode: str) -> list[ReplayStep]:
                 idx, substituted = _nearest_object_point(obs, s.contact), True
             obs, _, terminated, truncated, info = env.step({"point": idx, "motion": s.motion.astype(np.float32)})
             executed = bool(info["action_executed"])
-        dt, dr = pose_divergence(s.X_WO, env.unwrapped.object_pose())
-        out.append(ReplayStep(source.seed, source.engine, mode, k + 1, dt, dr, s.executed, executed, substituted))
+        X_after = env.unwrapped.object_pose()
+        dt, dr = pose_divergence(s.X_WO, X_after)
+        turns = (s.turn_over_deg, turn_over_deg(X_before[:3, :3], X_after[:3, :3])) if mode == "resync" else ()
+        out.append(ReplayStep(source.seed, source.engine, mode, k + 1, dt, dr, s.executed, executed, substituted, *turns))
         if mode == "action" and (terminated or truncated) and k + 1 < len(source.steps):
             break  # the replaying env ended the episode (left the bin, lost sight of the object)
     return out
@@ -243,7 +255,7 @@ def run_crosscheck(config: CrosscheckConfig, log: Callable[[str], None] = print)
             for engine in ENGINES:
                 episodes[engine].append(run_closed_loop(envs[engine], engine, seed, policy))
             for src, dst in (("drake", "mujoco"), ("mujoco", "drake")) if config.replays else ():
-                for mode in ("command", "resync", "action"):
+                for mode in config.replay_modes:
                     replays += replay(envs[dst], episodes[src][-1], mode)
             d, m = episodes["drake"][-1], episodes["mujoco"][-1]
             log(
@@ -284,6 +296,24 @@ def turn_over_rows(result: CrosscheckResult) -> list[dict]:
         rows.append(dict(engine=engine, executed_pushes=len(executed), turned_over=k, turned_over_share=k / max(len(executed), 1),
                          turned_over_lo=lo, turned_over_hi=hi, episodes_turn_goal=len(need), turn_goal_successes=ks,
                          turn_goal_lo=slo, turn_goal_hi=shi))
+    return rows
+
+
+def resync_turn_over_rows(result: CrosscheckResult) -> list[dict]:
+    """Per recording engine: its pushes executed again in the other engine from the same pre-step
+    pose (`resync`), paired on whether each turned the object over (>= TURN_OVER_DEG): one push's
+    physics with the policy's own pushes and states, no compounding."""
+    rows = []
+    for src in ENGINES:
+        rs = [r for r in result.replays if r.source == src and r.mode == "resync" and r.executed_source and r.executed_replay]
+        if not rs:
+            continue
+        a = np.array([r.turn_over_source_deg >= TURN_OVER_DEG for r in rs])
+        b = np.array([r.turn_over_replay_deg >= TURN_OVER_DEG for r in rs])
+        only_src, only_rep = int((a & ~b).sum()), int((b & ~a).sum())
+        rows.append(dict(source=src, replay_in=[e for e in ENGINES if e != src][0], pushes=len(rs), both=int((a & b).sum()),
+                         source_only=only_src, replay_only=only_rep, neither=int((~a & ~b).sum()),
+                         mcnemar_p=mcnemar_exact(only_src, only_rep)))
     return rows
 
 
@@ -407,6 +437,20 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
             f"{r['trans_cm_mean']:.2f} / {r['trans_cm_median']:.2f} / {r['trans_cm_max']:.2f} | "
             f"{r['rot_deg_mean']:.2f} / {r['rot_deg_median']:.2f} / {r['rot_deg_max']:.2f} | {r['executed_mismatch']} | {r['substituted']} |"
         )
+    resync_turns = resync_turn_over_rows(result)
+    if any(r["both"] + r["source_only"] + r["replay_only"] for r in resync_turns):
+        lines += [
+            "",
+            f"## The same push from the same pose (`resync`): did it turn the object over (>= {TURN_OVER_DEG:.0f} deg) in each engine?",
+            "",
+            "Pushes executed in both engines, paired; the policy's own pushes and pre-step poses, one push each (no history).",
+            "",
+            "| recorded in | replayed in | pushes | both | recording engine only | replaying engine only | neither | exact McNemar p |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r in resync_turns:
+            lines.append(f"| {r['source']} | {r['replay_in']} | {r['pushes']} | {r['both']} | {r['source_only']} | "
+                         f"{r['replay_only']} | {r['neither']} | {r['mcnemar_p']:.3g} |")
     lines += ["", f"Files: `{paths['episodes'].name}` (per episode), `{paths['replay'].name}` (table above), "
               f"`{paths['steps'].name}` (every replayed step), `{paths['png'].name}`.", ""]
     paths["md"].write_text("\n".join(lines))

@@ -10,7 +10,7 @@ import pytest
 from hacman_drake.control.primitive import PrimitiveCommand
 from hacman_drake.envs import make_env
 from hacman_drake.poses import pose_error, turn_over_deg
-from hacman_drake.twin.crosscheck import CrosscheckConfig, run_crosscheck, write_report
+from hacman_drake.twin.crosscheck import CrosscheckConfig, resync_turn_over_rows, run_crosscheck, write_report
 
 REPO = Path(__file__).resolve().parents[2]
 CHECKPOINT_6D = REPO / "models/checkpoints/single-6d-fixed-init/checkpoints/ckpt-000015928"
@@ -99,3 +99,27 @@ def test_checkpoint_policy_decisions_depend_on_the_episode_seed_only(envs):
     again = policy.decide(obs).action
     assert first["point"] == again["point"]
     np.testing.assert_array_equal(first["motion"], again["motion"])
+
+
+def test_resync_replays_pair_each_push_turn_over_in_both_engines(tmp_path):
+    """`resync` executes each recorded push again in the other engine from the same pre-step pose
+    and records how far it turned the object over in each: the paired per-push tipping measure."""
+    config = CrosscheckConfig(variant="single-6d", policy="random", episodes=1, seed=3, replay_modes=("resync",))
+    result = run_crosscheck(config, log=lambda s: None)
+    assert {r.mode for r in result.replays} == {"resync"}
+    for src in ("drake", "mujoco"):
+        steps = result.episodes[src][0].steps
+        rs = [r for r in result.replays if r.source == src]
+        assert [r.turn_over_source_deg for r in rs] == [s.turn_over_deg for s in steps]
+        assert all(0.0 <= r.turn_over_replay_deg <= 180.0 for r in rs)
+    rows = resync_turn_over_rows(result)
+    assert [r["source"] for r in rows] == ["drake", "mujoco"]
+    for r in rows:
+        paired = [x for x in result.replays if x.source == r["source"] and x.executed_source and x.executed_replay]
+        assert r["pushes"] == len(paired) == r["both"] + r["source_only"] + r["replay_only"] + r["neither"]
+        assert r["both"] + r["source_only"] == sum(x.turn_over_source_deg >= 60.0 for x in paired)
+    text = write_report(result, tmp_path, "test")["md"].read_text()
+    turned = any(r["both"] + r["source_only"] + r["replay_only"] for r in rows)
+    assert ("The same push from the same pose" in text) == turned
+    with pytest.raises(ValueError, match="unknown"):
+        CrosscheckConfig(replay_modes=("resync", "flip"))
