@@ -8,6 +8,13 @@ from pathlib import Path
 # ~0.5 s to 6-9 s under load (scripts/bench_learner.py). Only takes effect when hacman_drake is
 # imported before torch (the CLI and the scripts do); an explicit setting is kept.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# ...but spin a few microseconds first (GNU OpenMP's spin count overrides the policy's 0): the
+# compiled `cpu` update is hundreds of short parallel regions back to back, and waking a sleeping
+# thread for each cost a quarter of it. `cpu` training, 2 env workers beside the learner: 8.3-8.8
+# updates/s against 6.8-7.1 fully passive; learner benchmark, quiet: 10.9 against 8.2; with two
+# busy processes on the cores: 4.65 against 5.37 (learning/README.md). Single-thread configs
+# (cpu-small, the env workers) have no OpenMP team to spin.
+os.environ.setdefault("GOMP_SPINCOUNT", "3000")
 
 __version__ = "0.1.0"
 
