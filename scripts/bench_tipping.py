@@ -201,7 +201,7 @@ RUNS = {"drake": "Drake, own cloud", "mujoco": "twin, own cloud", "paired_mujoco
 
 def summarize(trials: list[dict], tip_deg: float, peak_deg: float = 20.0) -> dict:
     """Per measure: the share of executed pushes at or over `tip_deg` per run, and the paired counts."""
-    from hacman_drake.task.summary import mcnemar_exact, wilson_interval
+    from hacman_drake.task.summary import paired_counts, wilson_interval
 
     out = {}
     for measure in MEASURES:
@@ -212,11 +212,10 @@ def summarize(trials: list[dict], tip_deg: float, peak_deg: float = 20.0) -> dic
             k = sum(r[measure] >= threshold for r in ex)
             m_out[key] = dict(executed=len(ex), tipped=k, share=k / max(len(ex), 1), ci95=wilson_interval(k, len(ex)))
         both_ex = [t for t in trials if "drake" in t and t["drake"]["executed"] and t["paired_mujoco"]["executed"]]
-        d = [t["drake"][measure] >= threshold for t in both_ex]
-        m = [t["paired_mujoco"][measure] >= threshold for t in both_ex]
-        pair = dict(n=len(both_ex), both=sum(a and b for a, b in zip(d, m)), drake_only=sum(a and not b for a, b in zip(d, m)),
-                    twin_only=sum(b and not a for a, b in zip(d, m)), neither=sum(not a and not b for a, b in zip(d, m)))
-        pair["mcnemar_p"] = mcnemar_exact(pair["drake_only"], pair["twin_only"])
+        c = paired_counts([t["drake"][measure] >= threshold for t in both_ex],
+                          [t["paired_mujoco"][measure] >= threshold for t in both_ex])
+        pair = dict(n=len(both_ex), both=c["both"], drake_only=c["a_only"], twin_only=c["b_only"], neither=c["neither"],
+                    mcnemar_p=c["mcnemar_p"])
         m_out["paired"] = pair
         out[measure] = m_out
     return out

@@ -35,7 +35,7 @@ def main() -> int:
     args = ap.parse_args()
 
     from hacman_drake.envs import make_env
-    from hacman_drake.task.summary import mcnemar_exact
+    from hacman_drake.task.summary import paired_counts
     from hacman_drake.twin.crosscheck import TURN_OVER_DEG, CrosscheckConfig, make_policy, replay, run_closed_loop
 
     cfg = CrosscheckConfig(policy="checkpoint", checkpoint=args.checkpoint, variant=args.variant, episodes=args.episodes)
@@ -63,13 +63,12 @@ def main() -> int:
     print(f"{len(t)} pushes; turned over (>= {TURN_OVER_DEG:.0f} deg): "
           + ", ".join(f"{n} {v}" for n, v in out["turned_over"].items()))
     for i, j in ((0, 1), (0, 2), (1, 2)):
-        a, b = t[:, i], t[:, j]
-        first, second = int((a & ~b).sum()), int((b & ~a).sum())
-        row = dict(both=int((a & b).sum()), first_only=first, second_only=second, neither=int((~a & ~b).sum()),
-                   mcnemar_p=mcnemar_exact(first, second))
+        c = paired_counts(t[:, i], t[:, j])
+        row = dict(both=c["both"], first_only=c["a_only"], second_only=c["b_only"], neither=c["neither"],
+                   mcnemar_p=c["mcnemar_p"])
         out["pairs"][f"{names[i]} | {names[j]}"] = row
-        print(f"  {names[i]} vs {names[j]}: both {row['both']}, {names[i]} only {first}, {names[j]} only {second}, "
-              f"neither {row['neither']}; exact McNemar p = {row['mcnemar_p']:.3g}")
+        print(f"  {names[i]} vs {names[j]}: both {row['both']}, {names[i]} only {row['first_only']}, {names[j]} only "
+              f"{row['second_only']}, neither {row['neither']}; exact McNemar p = {row['mcnemar_p']:.3g}")
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "reference.json").write_text(json.dumps(out, indent=1))

@@ -71,17 +71,18 @@ def run_command(args: argparse.Namespace) -> int:
     if args.variant is None:
         from hacman_drake.learning.checkpoint import checkpoint_variant
 
-        path = args.checkpoint if args.policy is None else None
-        trained = checkpoint_variant(path) if path else None
+        trained = checkpoint_variant(args.checkpoint) if args.checkpoint else None  # --policy: no checkpoint
         args.variant = trained if trained in VARIANT_CONFIGS else "single-planar"
         if trained is not None and trained != args.variant:
-            print(f"hacman-drake run: {path} was trained on {trained!r}, which `run` does not build; "
+            print(f"hacman-drake run: {args.checkpoint} was trained on {trained!r}, which `run` does not build; "
                   f"running {args.variant} (pass --variant)", file=sys.stderr)
     if args.variant not in VARIANT_CONFIGS:
         print(f"hacman-drake run: unknown variant {args.variant!r}; known: {sorted(VARIANT_CONFIGS)}", file=sys.stderr)
         return 2
     if args.object is None:
-        args.object = VARIANT_CONFIGS[args.variant].get("object_set", "single-cube")
+        from hacman_drake.envs import variant_object_set
+
+        args.object = variant_object_set(args.variant)
     try:
         return _run_episodes(args)
     except (CheckpointError, ConfigError, ClutterError) as err:

@@ -48,6 +48,15 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     return min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n)
 
 
+def paired_counts(a, b) -> dict:
+    """Two paired boolean outcomes (the same episodes or pushes under two conditions): counts of
+    both / a only / b only / neither, and the exact McNemar p-value of the discordant pairs."""
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    a_only, b_only = int((a & ~b).sum()), int((b & ~a).sum())
+    return dict(both=int((a & b).sum()), a_only=a_only, b_only=b_only, neither=int((~a & ~b).sum()),
+                mcnemar_p=mcnemar_exact(a_only, b_only))
+
+
 def _rate(records: list[dict], key: str = "success") -> dict:
     n = len(records)
     k = sum(bool(r.get(key, r["success"])) for r in records)

@@ -29,7 +29,7 @@ from hacman_drake.control.primitive import PrimitiveCommand
 from hacman_drake.policy.decision import Decision, Policy
 from hacman_drake.envs import variant_object_set
 from hacman_drake.poses import GOAL_TURN_DEG, pose_error, turn_over_deg
-from hacman_drake.task.summary import mcnemar_exact, mean_interval, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
+from hacman_drake.task.summary import mcnemar_exact, mean_interval, paired_counts, summarize, wilson_interval  # noqa: F401 (re-exported for reports)
 
 ENGINES = ("drake", "mujoco")
 REPLAY_MODES = ("command", "resync", "action")
@@ -118,9 +118,9 @@ def paired_outcomes(result: "CrosscheckResult") -> dict:
     d = {e.seed: e.success for e in result.episodes["drake"]}
     m = {e.seed: e.success for e in result.episodes["mujoco"]}
     seeds = sorted(set(d) & set(m))
-    out = dict(both=sum(d[s] and m[s] for s in seeds), drake_only=sum(d[s] and not m[s] for s in seeds),
-               mujoco_only=sum(m[s] and not d[s] for s in seeds), neither=sum(not d[s] and not m[s] for s in seeds))
-    out["mcnemar_p"] = mcnemar_exact(out["drake_only"], out["mujoco_only"])
+    c = paired_counts([d[s] for s in seeds], [m[s] for s in seeds])
+    out = dict(both=c["both"], drake_only=c["a_only"], mujoco_only=c["b_only"], neither=c["neither"],
+               mcnemar_p=c["mcnemar_p"])
     dist = np.array([[e.final_goal_distance for e in result.episodes[k]] for k in ENGINES]) * 100.0
     out["dist_diff_cm"] = mean_interval(dist[1] - dist[0])  # twin minus Drake, paired by seed
     return out
@@ -308,12 +308,10 @@ def resync_turn_over_rows(result: CrosscheckResult) -> list[dict]:
         rs = [r for r in result.replays if r.source == src and r.mode == "resync" and r.executed_source and r.executed_replay]
         if not rs:
             continue
-        a = np.array([r.turn_over_source_deg >= TURN_OVER_DEG for r in rs])
-        b = np.array([r.turn_over_replay_deg >= TURN_OVER_DEG for r in rs])
-        only_src, only_rep = int((a & ~b).sum()), int((b & ~a).sum())
-        rows.append(dict(source=src, replay_in=[e for e in ENGINES if e != src][0], pushes=len(rs), both=int((a & b).sum()),
-                         source_only=only_src, replay_only=only_rep, neither=int((~a & ~b).sum()),
-                         mcnemar_p=mcnemar_exact(only_src, only_rep)))
+        c = paired_counts([r.turn_over_source_deg >= TURN_OVER_DEG for r in rs],
+                          [r.turn_over_replay_deg >= TURN_OVER_DEG for r in rs])
+        rows.append(dict(source=src, replay_in=[e for e in ENGINES if e != src][0], pushes=len(rs), both=c["both"],
+                         source_only=c["a_only"], replay_only=c["b_only"], neither=c["neither"], mcnemar_p=c["mcnemar_p"]))
     return rows
 
 

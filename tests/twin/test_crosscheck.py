@@ -27,6 +27,14 @@ def test_mcnemar_exact_known_values():
     assert mcnemar_exact(0, 6) == pytest.approx(0.03125)
 
 
+def test_paired_counts_split_the_pairs_and_test_the_discordant_ones():
+    from hacman_drake.task.summary import mcnemar_exact, paired_counts
+
+    c = paired_counts([1, 1, 0, 0, 1, 0], [1, 0, 0, 1, 0, 0])
+    assert (c["both"], c["a_only"], c["b_only"], c["neither"]) == (1, 2, 1, 2)
+    assert c["mcnemar_p"] == pytest.approx(mcnemar_exact(2, 1))
+
+
 def test_mean_interval_and_pose_divergence():
     m, lo, hi = mean_interval(np.array([1.0, 2.0, 3.0]))
     assert m == 2.0 and lo == pytest.approx(2.0 - 2.4841, abs=1e-3) and hi == pytest.approx(2.0 + 2.4841, abs=1e-3)
