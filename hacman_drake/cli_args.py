@@ -51,13 +51,13 @@ def check_out_dir(path: str | Path) -> str | None:
 
 
 def env_opts(items: list[str]) -> dict:
-    """`--env-opt KEY=VALUE` items as make_env overrides (values read as YAML: 5, true, [0.8, 1.2])."""
-    import yaml
+    """`--env-opt KEY=VALUE` items as make_env overrides (values read as YAML: 5, true, [0.8, 1.2], 1e9)."""
+    from hacman_drake.config_checks import command_line_value
 
     out = {}
     for item in items:
         if "=" not in item:
             raise SystemExit(f"--env-opt {item!r} must look like key=value")
         k, v = item.split("=", 1)
-        out[k] = yaml.safe_load(v)
+        out[k] = command_line_value(v)
     return out

@@ -19,6 +19,20 @@ class ConfigError(ValueError):
     """A config value that cannot be used; the message names the source and the dotted key."""
 
 
+def command_line_value(raw: str) -> Any:
+    """A `KEY=VALUE` value from the command line, read as YAML (5, true, [0.8, 1.2]). YAML 1.1 reads
+    `1e-4` and `1e9` (no dot) as strings; they are taken as the numbers the user typed."""
+    import yaml
+
+    value = yaml.safe_load(raw)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    return value
+
+
 def _where(source: str | None) -> str:
     return f"{source}: " if source else ""
 
@@ -126,6 +140,8 @@ def check_scenario(scenario: Any, source: str | None = None) -> Any:
         _finite(src, f"gripper_gains.{f.name}", getattr(s.gripper_gains, f.name), 0.0)
     if getattr(s, "object_dissipation", None) is not None:
         _finite(src, "object_dissipation", s.object_dissipation, 0.0)
+    if getattr(s, "object_hydroelastic_modulus", None) is not None:
+        _finite(src, "object_hydroelastic_modulus", s.object_hydroelastic_modulus, 0.0, strict=True)
     _vector(src, "gripper_home", s.gripper_home, 6)
     _vector(src, "gravity", s.gravity, 3)
     lo = _vector(src, "bin_bounds.lower", s.bin_bounds.lower, 3)
@@ -195,3 +211,5 @@ def check_env_config(cfg: Any, source: str = "env config") -> None:
     cfg.size_scale_range = (lo, hi)
     if cfg.drake_time_step is not None:
         _finite(source, "drake_time_step", cfg.drake_time_step, 0.0, strict=True)
+    if cfg.drake_object_modulus is not None:
+        _finite(source, "drake_object_modulus", cfg.drake_object_modulus, 0.0, strict=True)

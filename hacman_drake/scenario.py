@@ -127,6 +127,12 @@ class Scenario:
     # 0.13-0.31 s, flat, as 2 ms does, and no object creeps (scripts/bench_rest_drift.py
     # --dissipation sdf|10 compares); pushes land as close to the 2 ms result as with 3 s/m.
     object_dissipation: typing.Optional[float] = 10.0
+    # Hydroelastic modulus (Pa) of the object's compliant collision geometry, replacing its SDF's
+    # value (None keeps the SDF's 1e7). Under a finger pressing it down, a 1e7 cube's edge sinks
+    # 0.6-0.9 mm into the table and springs back when the finger leaves, which carries marginal
+    # tilts over the cube's balance point; at 1e9 (hard plastic or wood) it sinks 0.1 mm
+    # (hacman_drake/twin/README.md, "Tipping"). 1e9 wants a 2 ms plant step.
+    object_hydroelastic_modulus: typing.Optional[float] = None
     # Gripper home: fingertip position (x, y, z) and roll, pitch, yaw; above the cameras' view.
     gripper_home: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.75, 0.0, 0.0, 0.0])
     # Drake's CameraConfig: pose X_PB in the world, size, focal, clipping, depth range, renderer.

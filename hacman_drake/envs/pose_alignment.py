@@ -72,6 +72,9 @@ class PoseAlignmentConfig:
     # The Drake plant's discrete step in s (None: the scenario's, 10 ms). The MuJoCo twin keeps its
     # own 2 ms step; `--env-opt drake_time_step=0.002` is the finer Drake reference for tipping.
     drake_time_step: float | None = None
+    # The Drake object's hydroelastic modulus in Pa (None: its SDF's, 1e7); with drake_time_step
+    # 0.002, `drake_object_modulus=1e9` is the hard-cube reference for tipping.
+    drake_object_modulus: float | None = None
     engine: str = "drake"  # drake | mujoco (the cross-check twin)
     # Where goal flow comes from: ground-truth correspondences, or registration of the observed
     # object cloud to a goal cloud recorded at reset (as on the real robot).
@@ -136,6 +139,8 @@ class PoseAlignmentEnv(gym.Env):
         self.scenario: Scenario = load_scenario(self.config.scenario_file)
         if self.config.drake_time_step is not None:
             self.scenario.plant_config.time_step = float(self.config.drake_time_step)
+        if self.config.drake_object_modulus is not None:
+            self.scenario.object_hydroelastic_modulus = float(self.config.drake_object_modulus)
         self._objects = _load_objects(self.config.object_set)
         self._scene_pool = (self._objects if self.config.scene_object_set in (None, self.config.object_set)
                             else _load_objects(self.config.scene_object_set))

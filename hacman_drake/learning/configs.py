@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 
+from hacman_drake.config_checks import command_line_value
 from hacman_drake.envs.spaces import ActionLayout
 
 FORMAT_VERSION = 1
@@ -491,7 +492,7 @@ def apply_overrides(cfg: Config, items: list[str]) -> Config:
             node = node[k]
         if keys[-1] not in node:
             raise ValueError(f"unknown config key {path!r}")
-        node[keys[-1]] = yaml.safe_load(raw)
+        node[keys[-1]] = command_line_value(raw)
     return config_from_dict(d)
 
 

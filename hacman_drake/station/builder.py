@@ -58,12 +58,21 @@ def _single_body(plant: MultibodyPlant, instance: ModelInstanceIndex, path: str)
     return plant.get_body(bodies[0])
 
 
-def _set_dissipation(plant: MultibodyPlant, scene_graph: SceneGraph, body: Body, dissipation: float) -> None:
-    """Replace the Hunt-Crossley dissipation (s/m) of every collision geometry of `body`."""
+def _set_material(plant: MultibodyPlant, scene_graph: SceneGraph, body: Body, scenario: Scenario) -> None:
+    """Replace the scenario's overridden contact properties of every collision geometry of `body`:
+    its Hunt-Crossley dissipation (s/m) and its hydroelastic modulus (Pa)."""
+    overrides = [(group, name, float(value)) for group, name, value in (
+        ("material", "hunt_crossley_dissipation", scenario.object_dissipation),
+        ("hydroelastic", "hydroelastic_modulus", scenario.object_hydroelastic_modulus)) if value is not None]
+    if not overrides:
+        return
     inspector = scene_graph.model_inspector()
     for geometry_id in plant.GetCollisionGeometriesForBody(body):
         props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
-        props.UpdateProperty("material", "hunt_crossley_dissipation", float(dissipation))
+        for group, name, value in overrides:
+            if group == "hydroelastic" and not props.HasProperty(group, name):
+                continue  # a rigid-hydroelastic or point-contact geometry has no modulus to replace
+            props.UpdateProperty(group, name, value)
         scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
@@ -80,8 +89,7 @@ def _add_scene_objects(plant: MultibodyPlant, scene_graph: SceneGraph, scenario:
         if len(instances) != 1:
             raise StationError(f"the scene object file {path} must hold exactly one model, found {len(instances)}")
         body = _single_body(plant, instances[0], path)
-        if scenario.object_dissipation is not None:
-            _set_dissipation(plant, scene_graph, body, scenario.object_dissipation)
+        _set_material(plant, scene_graph, body, scenario)
         plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(parking_pose(i)))
         bodies.append(body)
     return bodies
@@ -125,8 +133,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, hardware: bo
     gripper = _add_model(parser, scenario.gripper_sdf, "gripper")
     obj = _add_model(parser, scenario.object_sdf, "object")
     object_body = _single_body(plant, obj, scenario.object_sdf)
-    if scenario.object_dissipation is not None:
-        _set_dissipation(plant, scene_graph, object_body, scenario.object_dissipation)
+    _set_material(plant, scene_graph, object_body, scenario)
     scene_bodies = _add_scene_objects(plant, scene_graph, scenario)
     plant.mutable_gravity_field().set_gravity_vector(scenario.gravity)
     plant.Finalize()

@@ -79,30 +79,54 @@ class PushResult:
     peak_tilt_deg: float  # during the primitive, sampled every control period
     final_tilt_deg: float
     moved_m: np.ndarray  # object displacement
+    # How far the object's leading bottom edge (-x) went below its height at rest while the finger
+    # was on the object: the sink of a compliant object's edge into the table.
+    edge_sink_m: float = 0.0
 
 
-def controlled_push(backend, half_size: float, height: float, motion, gap: float = 0.01) -> PushResult:
-    """The object at rest at the origin on its base; the primitive aimed at its rear (-x) face at
-    `height`, `gap` outside it so the approach ends with the finger touching (no shove), then the
-    motion. `backend`: a Drake or twin WorldBackend with the object loaded."""
+def _push_from_rest(backend, half_size: float, command: PrimitiveCommand) -> PushResult:
+    """The object at rest at the origin on its base, then `command`, sampled every control period."""
     X0 = np.eye(4)
     X0[2, 3] = half_size
     backend.reset(X0, 0)
     X0 = backend.object_pose()
     world = backend.world
     period = world.executor.config.update_period
-    advance, peak = world.advance_to, [0.0]
+    advance, peak, low = world.advance_to, [0.0], [np.inf]
+    edge_B = np.array([-half_size, 0.0, -half_size])
+    edge_z0 = (X0[:3, :3] @ edge_B + X0[:3, 3])[2]
 
     def stepping(t: float) -> None:
         while world.time < t - 1e-9:
             advance(min(t, world.time + period))
-            peak[0] = max(peak[0], tilt_deg(X0[:3, :3], world.object_pose()[:3, :3]))
+            X = world.object_pose()
+            peak[0] = max(peak[0], tilt_deg(X0[:3, :3], X[:3, :3]))
+            if world.gripper_collides():
+                low[0] = min(low[0], (X[:3, :3] @ edge_B + X[:3, 3])[2])
 
     world.advance_to = stepping
     try:
-        out = backend.execute(PrimitiveCommand(1, np.array([-half_size - gap, 0.0, height]), np.array([-1.0, 0.0, 0.0]),
-                                               np.asarray(motion, float)))
+        out = backend.execute(command)
     finally:
         del world.advance_to
     X = backend.object_pose()
-    return PushResult(out.executed, peak[0], tilt_deg(X0[:3, :3], X[:3, :3]), X[:3, 3] - X0[:3, 3])
+    sink = max(0.0, edge_z0 - low[0]) if np.isfinite(low[0]) else 0.0
+    return PushResult(out.executed, peak[0], tilt_deg(X0[:3, :3], X[:3, :3]), X[:3, 3] - X0[:3, 3], sink)
+
+
+def controlled_push(backend, half_size: float, height: float, motion, gap: float = 0.01) -> PushResult:
+    """The object at rest at the origin on its base; the primitive aimed at its rear (-x) face at
+    `height`, `gap` outside it so the approach ends with the finger touching (no shove), then the
+    motion. `backend`: a Drake or twin WorldBackend with the object loaded."""
+    return _push_from_rest(backend, half_size, PrimitiveCommand(
+        1, np.array([-half_size - gap, 0.0, height]), np.array([-1.0, 0.0, 0.0]), np.asarray(motion, float)))
+
+
+def top_face_drag(backend, half_size: float, inset: float, motion_z: float) -> PushResult:
+    """The finger presses on the top face `inset` from its leading (-x) edge and drags toward -x
+    while pressing down (motion (-1, 0, motion_z)): the policy's commonest turn-over push. It tilts
+    the object about its leading bottom edge to about 30 deg when the finger leaves; whether the
+    object then falls over or back is the marginal event the engines disagree on."""
+    return _push_from_rest(backend, half_size, PrimitiveCommand(
+        1, np.array([-half_size + inset, 0.0, 2.0 * half_size]), np.array([0.0, 0.0, 1.0]),
+        np.array([-1.0, 0.0, float(motion_z)])))

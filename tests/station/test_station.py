@@ -173,3 +173,26 @@ def test_cameras_render_a_copy_of_the_plant_geometry_that_follows_the_bodies():
         assert len(u) > 300
         centroids.append(np.array([u.mean(), v.mean()]))
     assert np.linalg.norm(centroids[1] - centroids[0]) > 10.0  # pixels: the copy moved with the body
+
+
+def _object_material(station, group: str, name: str) -> list[float]:
+    inspector = station.scene_graph.model_inspector()
+    return [inspector.GetProximityProperties(g).GetProperty(group, name)
+            for g in station.plant.GetCollisionGeometriesForBody(station.object_body)]
+
+
+def test_scenario_overrides_the_objects_modulus_and_dissipation():
+    default = MakeStation(Scenario())
+    assert _object_material(default, "hydroelastic", "hydroelastic_modulus") == [1e7]  # the cube SDF's
+    hard = MakeStation(Scenario(object_hydroelastic_modulus=1e9, object_dissipation=4.0))
+    assert _object_material(hard, "hydroelastic", "hydroelastic_modulus") == [1e9]
+    assert _object_material(hard, "material", "hunt_crossley_dissipation") == [4.0]
+
+
+def test_a_non_positive_modulus_is_a_config_error():
+    import pytest
+
+    from hacman_drake.config_checks import ConfigError
+
+    with pytest.raises(ConfigError, match="object_hydroelastic_modulus"):
+        load_scenario(data="object_hydroelastic_modulus: 0.0\n")

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import pytest
 
+from hacman_drake.control.primitive import PrimitiveConfig
 from hacman_drake.envs.drake_backend import DrakeBackend
 from hacman_drake.objects.dataset import load_object_set
 from hacman_drake.perception.point_cloud import PerceptionConfig
 from hacman_drake.scenario import Scenario
 from hacman_drake.twin.backend import MujocoBackend
-from hacman_drake.twin.tipping import controlled_push, quasi_static_setup, scenario_frictions, tip_thresholds
+from hacman_drake.twin.tipping import controlled_push, quasi_static_setup, scenario_frictions, tip_thresholds, top_face_drag
 
 HALF = 0.03
 # Motion (1, 0, 0.15): 6 cm into the face while the finger rises 9 mm and slides up the face.
@@ -76,3 +77,27 @@ def test_upward_drag_tips_the_cube_where_the_contact_passes_the_threshold(engine
     threshold = tip_thresholds(2 * HALF, mu_g, mu_f).finger_sliding_up
     h0 = onset_height(engines[engine], HEIGHTS)
     assert threshold - RISE - 0.005 <= h0 <= threshold + tolerance, (engine, h0)
+
+
+def test_a_soft_cube_springs_over_its_edge_where_a_hard_cube_and_the_twin_fall_back():
+    """The top-face drag that tilts the cube to ~30 deg as the finger leaves. Drake's default cube
+    (hydroelastic modulus 1e7 Pa) sinks its edge ~0.7 mm into the table under the press and, as the
+    edge springs back, goes over; at 1e9 Pa (a hard cube, 2 ms step) its edge sinks < 0.2 mm and it
+    falls back, as the twin's does."""
+    cube = load_object_set("single-cube")[0]
+    prim = PrimitiveConfig()
+    results = {}
+    for name, modulus in (("soft", None), ("hard", 1e9)):
+        sc = Scenario(object_hydroelastic_modulus=modulus)
+        sc.plant_config.time_step = 0.002
+        b = DrakeBackend(sc, PerceptionConfig(), prim, 0.25)
+        b.load_object(cube)
+        results[name] = top_face_drag(b, HALF, 0.005, -0.75)
+    twin = MujocoBackend(Scenario(), PerceptionConfig(), prim, 0.25)
+    twin.load_object(cube)
+    results["twin"] = top_face_drag(twin, HALF, 0.005, -0.75)
+    for r in results.values():
+        assert r.executed and r.peak_tilt_deg > 25.0  # every engine tilts it well up
+    assert results["soft"].final_tilt_deg > 80.0 and results["soft"].edge_sink_m > 5e-4
+    assert results["hard"].final_tilt_deg < 5.0 and results["hard"].edge_sink_m < 2e-4
+    assert results["twin"].final_tilt_deg < 5.0
