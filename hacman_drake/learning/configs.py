@@ -78,6 +78,12 @@ class AlgoConfig:
     batch_size: int = 64
     critic_updates_per_step: float = 2.0  # per env transition
     policy_delay: int = 4  # actor and target update every 4th critic update (0.5 per env step)
+    # Critic updates before the actor's first step, from the start of a run or of an `--init-from`
+    # fine-tune. Not in the paper (0). A critic re-fitting to a new task's returns hands the actor
+    # gradients that undo a good loaded policy: the all-6d fine-tune of the cube policy fell from
+    # 0.25-0.40 to 0.05 greedy success within its first 1,000 env steps when the actor stepped, and
+    # kept 0.25-0.40 with the actor held (models/checkpoints/all-6d/RESULTS.md).
+    actor_warmup_updates: int = 0
     initial_steps: int = 10_000  # uniform random points and motions
     beta: float = 0.1  # location softmax temperature
     epsilon: float = 0.1  # epsilon-greedy over object points during exploration
@@ -221,6 +227,9 @@ class Config:
                 raise ValueError(f"{key} must be an integer, got {value!r}")
             if value < low:
                 raise ValueError(f"{key} must be >= {low}, got {value}")
+        if isinstance(a.actor_warmup_updates, bool) or not isinstance(a.actor_warmup_updates, int) \
+                or a.actor_warmup_updates < 0:
+            raise ValueError(f"algo.actor_warmup_updates must be an integer >= 0, got {a.actor_warmup_updates!r}")
         if isinstance(a.target_update_every, bool) or not isinstance(a.target_update_every, int) \
                 or a.target_update_every < 0:
             raise ValueError(f"algo.target_update_every must be an integer >= 0, got {a.target_update_every!r}")
@@ -410,7 +419,8 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent contact_mode-related keys = HACMan's (points input, no distance term, targets with the actor);
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
-                         "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "action"})
+                         "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
+                         "action"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

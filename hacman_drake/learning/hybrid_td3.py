@@ -87,6 +87,12 @@ class HybridTD3:
         self.gen = torch.Generator(device=self.device).manual_seed(seed + 1)
         self.critic_updates = 0
         self.actor_updates = 0
+        self.actor_start = cfg.algo.actor_warmup_updates
+
+    def restart_actor_warmup(self) -> None:
+        """A fine-tune (`--init-from`): the actor waits `algo.actor_warmup_updates` critic updates
+        from here, while the critic re-fits to the new task's returns."""
+        self.actor_start = self.critic_updates + self.cfg.algo.actor_warmup_updates
 
     def _networks(self) -> tuple[torch.nn.Module, torch.nn.Module]:
         width, layout = GOAL_ENCODINGS[self.cfg.obs.goal_encoding], self.cfg.action.layout
@@ -152,7 +158,7 @@ class HybridTD3:
         out = {"critic_loss": float(critic_loss.detach()), "q_mean": float(q1_b.detach().mean()),
                "target_mean": float(y_b.mean()),
                "critic_grad_norm": critic_gn}
-        if self.critic_updates % a.policy_delay == 0:
+        if self.critic_updates % a.policy_delay == 0 and self.critic_updates > self.actor_start:
             out.update(self._actor_step(batch.obs))
         if self.critic_updates % (a.target_update_every or a.policy_delay) == 0:
             self._soft_update()
@@ -188,7 +194,7 @@ class HybridTD3:
             "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
             "actor_target": self.actor_target.state_dict(), "critic_target": self.critic_target.state_dict(),
             "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
-            "counters": torch.tensor([self.critic_updates, self.actor_updates]),
+            "counters": torch.tensor([self.critic_updates, self.actor_updates, self.actor_start]),
             "gen": self.gen.get_state(),
         }
 
@@ -200,7 +206,13 @@ class HybridTD3:
         self.critic_target.load_state_dict(sd.get("critic_target", sd["critic"]))
         if weights_only:
             return
-        self.actor_opt.load_state_dict(sd["actor_opt"])
-        self.critic_opt.load_state_dict(sd["critic_opt"])
-        self.critic_updates, self.actor_updates = (int(v) for v in sd["counters"])
+        for opt, key in ((self.actor_opt, "actor_opt"), (self.critic_opt, "critic_opt")):
+            opt.load_state_dict(sd[key])
+            for group in opt.param_groups:  # torch restores the saved lr; this run's config sets it
+                group["lr"] = self.cfg.algo.lr
+        counters = [int(v) for v in sd["counters"]]
+        self.critic_updates, self.actor_updates = counters[:2]
+        # The first critic update at which the actor may step (algo.actor_warmup_updates); absent
+        # from checkpoints written before it existed.
+        self.actor_start = counters[2] if len(counters) > 2 else 0
         self.gen.set_state(sd["gen"])

@@ -313,6 +313,7 @@ class Trainer:
         except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers
             self.agent.load_state_dict(weights, weights_only=True)
             optimiser = False
+        self.agent.restart_actor_warmup()
         loaded = 0
         if with_buffer:
             if not (folder / "buffer.npz").exists():
