@@ -131,6 +131,12 @@ class TrainConfig:
     checkpoint_every: int = 5_000
     log_every: int = 500
     save_buffer: bool = True  # include the replay buffer in checkpoints for exact resume
+    # After a resume or an `--init-from` without a replay buffer, updates wait until the loaded
+    # policy has refilled the buffer with this many transitions (at most buffer_size). Updating 2x
+    # per step on the first few hundred transitions over-fits the critic, and the policy it steers
+    # drops: single-6d resumed at 52k steps without its buffer fell from 0.74 to about 0.5 training
+    # success within 6k steps (models/checkpoints/single-6d/RESULTS.md).
+    refill_transitions: int = 5_000
     torch_threads: int = 0  # 0 = leave torch's default
     # Step the envs while the learner makes the updates the step earns (updates then lag collection
     # by one step; as reproducible as sequential, see Trainer.collect_and_update). False = updates
@@ -213,7 +219,8 @@ class Config:
         """Counts and rates a run cannot mean anything with (batch_size=0 gives NaN losses, rc 0)."""
         a, o, t = self.algo, self.obs, self.train
         at_least = {"algo.batch_size": (a.batch_size, 1), "algo.policy_delay": (a.policy_delay, 1),
-                    "algo.initial_steps": (a.initial_steps, 0),
+                    "algo.initial_steps": (a.initial_steps, 0), "algo.actor_warmup_updates": (a.actor_warmup_updates, 0),
+                    "train.refill_transitions": (t.refill_transitions, 0),
                     "obs.num_object_points": (o.num_object_points, 0),
                     "obs.num_background_points": (o.num_background_points, 0),
                     "train.total_steps": (t.total_steps, 1), "train.num_workers": (t.num_workers, 1),
@@ -227,9 +234,6 @@ class Config:
                 raise ValueError(f"{key} must be an integer, got {value!r}")
             if value < low:
                 raise ValueError(f"{key} must be >= {low}, got {value}")
-        if isinstance(a.actor_warmup_updates, bool) or not isinstance(a.actor_warmup_updates, int) \
-                or a.actor_warmup_updates < 0:
-            raise ValueError(f"algo.actor_warmup_updates must be an integer >= 0, got {a.actor_warmup_updates!r}")
         if isinstance(a.target_update_every, bool) or not isinstance(a.target_update_every, int) \
                 or a.target_update_every < 0:
             raise ValueError(f"algo.target_update_every must be an integer >= 0, got {a.target_update_every!r}")
@@ -375,7 +379,8 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 
 # Keys that set how a run uses the machine, not what it learns (the same math; thread counts and
 # compiled kernels change float rounding only): `train --resume --set` may change them.
-RUNTIME_KEYS = ("train.torch_threads", "train.compile", "train.log_every", "train.checkpoint_every")
+RUNTIME_KEYS = ("train.torch_threads", "train.compile", "train.log_every", "train.checkpoint_every",
+                "train.refill_transitions")
 
 
 def same_learning(a: Config, b: Config) -> bool:
@@ -420,7 +425,7 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
-                         "action"})
+                         "train.refill_transitions", "action"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

@@ -201,6 +201,7 @@ class Trainer:
         self.buffer = self._new_buffer(n_pts) if n_pts > 0 else None
         self.env_steps = self.episodes = self.env_errors = 0
         self.update_credit = 0.0
+        self.refill_target = 0  # buffer size the updates wait for (a buffer-less resume or init)
         self.best = (-1.0, float("inf"))
         self.recent: list[dict] = []
         self.last_eval = self.last_ckpt = 0
@@ -237,6 +238,7 @@ class Trainer:
             "counters": {"env_steps": self.env_steps, "episodes": self.episodes, "env_errors": self.env_errors,
                          "last_eval": self.last_eval, "last_ckpt": self.last_ckpt},
             "update_credit": self.update_credit,
+            "refill_target": self.refill_target,
             "best": list(self.best),
             "elapsed": self.elapsed_before + (time.time() - self.t0 if hasattr(self, "t0") else 0.0),
             "recent": [[float(r["success"]), float(r["return"]), float(r["goal_distance"])] for r in self.recent],
@@ -279,6 +281,7 @@ class Trainer:
         self.env_steps, self.episodes, self.env_errors = c["env_steps"], c["episodes"], c["env_errors"]
         self.last_eval, self.last_ckpt = c["last_eval"], c["last_ckpt"]
         self.update_credit = float(st["update_credit"])
+        self.refill_target = int(st.get("refill_target", 0))
         self.best = tuple(st["best"])
         self.elapsed_before = float(st["elapsed"])
         self.recent = [{"success": bool(s), "return": r, "goal_distance": d} for s, r, d in st["recent"]]
@@ -290,6 +293,8 @@ class Trainer:
                 print(f"note: {err}; resuming with an empty replay buffer")
         else:
             print(f"note: {folder} has no replay buffer; resuming with an empty one")
+        if len(self.buffer) == 0:
+            self._start_refill()
 
     def _init_from(self, path: Path, with_buffer: bool) -> None:
         """Networks (and optimisers, when it is resumable) of another run's latest checkpoint, and its
@@ -323,6 +328,8 @@ class Trainer:
             except ValueError as err:
                 raise ckpt.CheckpointError(f"--init-buffer: {err}") from err
             loaded = len(self.buffer)
+        if not loaded:
+            self._start_refill()
         self.init_record = {"checkpoint": str(folder), "step": meta.get("step"), "variant": meta.get("variant"),
                             "optimiser": optimiser, "buffer_transitions": loaded,
                             **({"changed": changed} if changed else {})}
@@ -473,10 +480,17 @@ class Trainer:
         if self.env_steps - self.last_ckpt >= self.cfg.train.checkpoint_every:
             self.save()
 
+    def _start_refill(self) -> None:
+        """A loaded policy with an empty buffer: no updates until it has collected refill_transitions."""
+        self.refill_target = min(self.cfg.train.refill_transitions, self.cfg.train.buffer_size)
+        if self.refill_target:
+            print(f"note: updates wait until the replay buffer holds {self.refill_target} transitions")
+
     def _updates(self, new_transitions: int, acc: dict[str, list[float]]) -> int:
-        """critic_updates_per_step updates per new transition, once past the random phase."""
+        """critic_updates_per_step updates per new transition, once past the random phase (and,
+        after a buffer-less resume or init, once the buffer holds refill_target transitions)."""
         a = self.cfg.algo
-        if self.env_steps < a.initial_steps or len(self.buffer) < a.batch_size:
+        if self.env_steps < a.initial_steps or len(self.buffer) < max(a.batch_size, self.refill_target):
             return 0
         self.update_credit += a.critic_updates_per_step * new_transitions
         done = 0

@@ -258,6 +258,16 @@ def test_ship_writes_a_run_to_commit_that_evaluates_and_resumes_without_its_buff
     assert cli.main(["train", "--resume", "--steps", "60", "--out", str(x), *CLI_COMMON]) == 0
     assert json.loads((x / "checkpoints" / "latest.json").read_text())["step"] == 60
     assert len(list(csv.DictReader(open(x / "progress.csv")))) > len(list(csv.DictReader(open(shipped / "progress.csv"))))
+    # ... and no updates until it holds train.refill_transitions (capped at the 500-transition buffer):
+    # the loaded policy collects first, so the critic does not over-fit a few transitions
+    critic_updates = lambda folder, step: int(ckpt.load_trainer_state(folder / "checkpoints" / f"ckpt-{step:09d}")
+                                              ["agent"]["counters"][0])  # noqa: E731
+    assert critic_updates(x, 60) == critic_updates(shipped, 40)
+    y = tmp_path / "y"
+    shutil.copytree(shipped, y)
+    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(y), "--set", "train.refill_transitions=10",
+                     *CLI_COMMON]) == 0
+    assert critic_updates(y, 60) > critic_updates(shipped, 40)
     capsys.readouterr()
     assert cli.main(["ship", "--run", str(run), "--out", str(shipped)]) == 2
     assert "already holds" in capsys.readouterr().err
