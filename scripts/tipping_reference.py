@@ -72,7 +72,8 @@ def main() -> int:
             env.close()
     t = np.array(turns, float).reshape(-1, len(names)) >= TURN_OVER_DEG
     out = {"checkpoint": args.checkpoint, "variant": cfg.variant, "object_set": cfg.object_set, "episodes": args.episodes,
-           "seeds": [args.seed, args.seed + args.episodes - 1], "turn_over_deg": TURN_OVER_DEG, "references": [{"time_step": st, "object_hydroelastic_modulus": m} for st, m in references], "pushes": len(t),
+           "seeds": [args.seed, args.seed + args.episodes - 1], "turn_over_deg": TURN_OVER_DEG,
+           "references": [{"time_step": st, "object_hydroelastic_modulus": m} for st, m in references], "pushes": len(t),
            "turned_over": {n: int(t[:, k].sum()) for k, n in enumerate(names)}, "pairs": {}}
     print(f"{len(t)} pushes; turned over (>= {TURN_OVER_DEG:.0f} deg): "
           + ", ".join(f"{n} {v}" for n, v in out["turned_over"].items()))

@@ -293,7 +293,7 @@ class Trainer:
                 print(f"note: {err}; resuming with an empty replay buffer")
         else:
             print(f"note: {folder} has no replay buffer; resuming with an empty one")
-        if len(self.buffer) == 0:
+        if self.buffer is None or len(self.buffer) == 0:  # None: all-points runs size it at the first step
             self._start_refill()
 
     def _init_from(self, path: Path, with_buffer: bool) -> None:

@@ -162,6 +162,16 @@ def _train_tiny(tmp_path, cfg, name: str, steps: int):
     return out
 
 
+def test_a_run_keeping_all_points_resumes_without_its_buffer(tmp_path, tiny_cfg):
+    """obs point counts 0 (the env's own): the buffer is sized at the first step, so a resume with
+    no buffer.npz has none yet and still refills before updating."""
+    cfg = apply_overrides(tiny_cfg, ["obs.num_object_points=0", "obs.num_background_points=0", "train.save_buffer=false"])
+    run = _train_tiny(tmp_path, cfg, "run", 40)
+    assert cli.main(["train", "--resume", "--steps", "60", "--out", str(run), *CLI_COMMON]) == 0
+    counters = lambda step: ckpt.load_trainer_state(run / "checkpoints" / f"ckpt-{step:09d}")["agent"]["counters"]  # noqa: E731
+    assert int(counters(60)[0]) == int(counters(40)[0])  # 20 transitions: below the refill target
+
+
 def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_path, tiny_cfg, capsys):
     """`train --init-from A --init-buffer`: run B begins with A's weights, optimiser moments and
     transitions, counts its own steps from 0 and records where it came from; bad pairings fail clearly."""
