@@ -153,8 +153,9 @@ def checkpoint_variant(path: str | Path) -> str | None:
         return None
 
 
-def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict, dict]:
-    """(folder, config, weights, meta); raises CheckpointError with the reason when unusable."""
+def load_checkpoint_config(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict]:
+    """(folder, config, meta) without the weights: what sizing a run from a checkpoint, resuming
+    (whose trainer_state.pt holds the networks) and shipping need."""
     folder = resolve(path, prefer)
     try:
         meta = json.loads((folder / "meta.json").read_text())
@@ -168,6 +169,12 @@ def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Confi
         cfg = config_from_dict(cfg_dict, complete=True)
     except (ValueError, TypeError) as err:
         raise CheckpointError(f"checkpoint {folder} config.yaml is invalid: {err}") from err
+    return folder, cfg, meta
+
+
+def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict, dict]:
+    """(folder, config, weights, meta); raises CheckpointError with the reason when unusable."""
+    folder, cfg, meta = load_checkpoint_config(path, prefer)
     try:
         weights = torch.load(folder / "weights.pt", map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - torch raises many types for bad files
@@ -212,7 +219,7 @@ def ship(run: str | Path, out: str | Path, step: int | None = None, with_buffer:
         raise CheckpointError(f"{src} is not a resumable checkpoint of {run} (no trainer_state.pt)")
     if (out / "checkpoints").exists():
         raise CheckpointError(f"{out} already holds a shipped run; choose another --out or remove it")
-    folder, _, _, meta = load_checkpoint(src)
+    folder, _, meta = load_checkpoint_config(src)
     meta = {**meta, "buffer_saved": bool(with_buffer and (folder / "buffer.npz").exists())}
     dst = out / "checkpoints" / folder.name
     dst.mkdir(parents=True)

@@ -105,9 +105,9 @@ def _fail(command: str, msg: str) -> int:
 def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | None]:
     """(the run's recorded variant, seed and env options; an error message for a conflicting flag)."""
     from hacman_drake.envs import episode_steps
-    from hacman_drake.learning.checkpoint import load_checkpoint
+    from hacman_drake.learning.checkpoint import load_checkpoint_config
 
-    _, _, _, meta = load_checkpoint(out, prefer="latest")
+    _, _, meta = load_checkpoint_config(out, prefer="latest")
     rec = {"variant": meta.get("variant"), "seed": meta.get("seed"), "env_overrides": meta.get("env_overrides") or {},
            "total_steps": meta.get("total_steps"), "num_workers": meta.get("num_workers")}
     if rec["variant"] is None or rec["seed"] is None:
@@ -170,9 +170,9 @@ def run_train(args: argparse.Namespace) -> int:
             return _fail("train", "--init-buffer needs --init-from CHECKPOINT")
         try:
             if args.init_from and args.config is None:  # the networks it holds are sized by its config
-                from hacman_drake.learning.checkpoint import load_checkpoint
+                from hacman_drake.learning.checkpoint import load_checkpoint_config
 
-                base = load_checkpoint(args.init_from, prefer="latest")[1]
+                base = load_checkpoint_config(args.init_from, prefer="latest")[1]
             else:
                 base = _load_cfg(args.config, device)
             cfg = apply_overrides(base, ABLATIONS.get(args.ablation, []) + args.set)

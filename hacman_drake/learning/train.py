@@ -269,7 +269,7 @@ class Trainer:
             raise
 
     def _resume(self) -> None:
-        folder, cfg, _, meta = ckpt.load_checkpoint(self.out, prefer="latest")
+        folder, cfg, meta = ckpt.load_checkpoint_config(self.out, prefer="latest")
         if not same_learning(cfg, self.cfg):
             raise ckpt.CheckpointError(f"{folder} was trained with a different config; resume with that config "
                                        f"(only {', '.join(RUNTIME_KEYS)} may change)")
@@ -302,7 +302,7 @@ class Trainer:
         keys (`OBSERVATION_KEYS`: point counts, sampling plan, precision) may differ, as a fine-tune at
         a denser observation, but then the buffer cannot follow. Counters start at 0; the origin, and
         the keys that changed, are recorded in every checkpoint's meta."""
-        folder, cfg, weights, meta = ckpt.load_checkpoint(path, prefer="latest")
+        folder, cfg, meta = ckpt.load_checkpoint_config(path, prefer="latest")
         changed = changed_values(cfg, self.cfg, ("network", "obs", "action"))
         fixed = [k for k in changed if k not in OBSERVATION_KEYS]
         if fixed:
@@ -316,7 +316,7 @@ class Trainer:
             self.agent.load_state_dict(ckpt.load_trainer_state(folder)["agent"])
             optimiser = True
         except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers
-            self.agent.load_state_dict(weights, weights_only=True)
+            self.agent.load_state_dict(ckpt.load_checkpoint(folder)[2], weights_only=True)
             optimiser = False
         self.agent.restart_actor_warmup()
         loaded = 0
