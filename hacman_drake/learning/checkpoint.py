@@ -219,7 +219,7 @@ def ship(run: str | Path, out: str | Path, step: int | None = None, with_buffer:
         raise CheckpointError(f"{src} is not a resumable checkpoint of {run} (no trainer_state.pt)")
     if (out / "checkpoints").exists():
         raise CheckpointError(f"{out} already holds a shipped run; choose another --out or remove it")
-    folder, _, meta = load_checkpoint_config(src)
+    folder, _, _, meta = load_checkpoint(src)  # checks weights.pt before it is copied
     meta = {**meta, "buffer_saved": bool(with_buffer and (folder / "buffer.npz").exists())}
     dst = out / "checkpoints" / folder.name
     dst.mkdir(parents=True)
