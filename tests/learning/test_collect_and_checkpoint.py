@@ -206,6 +206,22 @@ def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_pa
     assert cli.main(["train", "--resume", "--out", str(b), "--init-from", str(a), *CLI_COMMON]) == 2
 
 
+def test_a_new_run_starts_from_an_evaluation_checkpoint_with_fresh_optimisers(tmp_path, tiny_cfg):
+    """An --init-from folder with weights.pt but no trainer_state.pt (an evaluation checkpoint)
+    gives its networks, fresh optimisers and an empty buffer, and says so in the record."""
+    a = _train_tiny(tmp_path, tiny_cfg, "a", 40)
+    folder = a / "checkpoints" / "ckpt-000000040"
+    (folder / "trainer_state.pt").unlink()
+    weights = torch.load(folder / "weights.pt", weights_only=True)
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "b", total_steps=10, num_workers=2,
+                      processes=False, progress=False, tensorboard=False, init_from=folder)
+    tr = Trainer(tiny_cfg, opts)
+    for name, t in tr.agent.state_dict()["actor"].items():
+        torch.testing.assert_close(t, weights["actor"][name], rtol=0, atol=0)
+    assert tr.agent.critic_opt.state_dict()["state"] == {}
+    assert tr.init_record["optimiser"] is False and len(tr.buffer) == 0
+
+
 def test_a_run_fine_tunes_another_runs_networks_at_a_denser_observation(tmp_path, tiny_cfg, capsys):
     """`train --init-from A --set obs.num_object_points=...`: the parameters are shaped by the widths,
     not by the point count or the sampling plan, so A's weights start B at a denser observation; A's
