@@ -175,13 +175,18 @@ def load_checkpoint_config(path: str | Path, prefer: str = "best") -> tuple[Path
 def load_checkpoint(path: str | Path, prefer: str = "best") -> tuple[Path, Config, dict, dict]:
     """(folder, config, weights, meta); raises CheckpointError with the reason when unusable."""
     folder, cfg, meta = load_checkpoint_config(path, prefer)
+    return folder, cfg, load_weights(folder), meta
+
+
+def load_weights(folder: Path) -> dict:
+    """A checkpoint folder's weights.pt: the actor and critic state_dicts."""
     try:
         weights = torch.load(folder / "weights.pt", map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - torch raises many types for bad files
         raise CheckpointError(f"checkpoint {folder}/weights.pt is corrupt or truncated: {err}") from err
     if not isinstance(weights, dict) or not {"actor", "critic"} <= set(weights):
         raise CheckpointError(f"checkpoint {folder}/weights.pt lacks actor/critic state_dicts")
-    return folder, cfg, weights, meta
+    return weights
 
 
 def load_trainer_state(folder: Path) -> dict:

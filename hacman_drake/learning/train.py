@@ -316,7 +316,7 @@ class Trainer:
             self.agent.load_state_dict(ckpt.load_trainer_state(folder)["agent"])
             optimiser = True
         except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers
-            self.agent.load_state_dict(ckpt.load_checkpoint(folder)[2], weights_only=True)
+            self.agent.load_state_dict(ckpt.load_weights(folder), weights_only=True)
             optimiser = False
         self.agent.restart_actor_warmup()
         loaded = 0

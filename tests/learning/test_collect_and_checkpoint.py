@@ -162,14 +162,18 @@ def _train_tiny(tmp_path, cfg, name: str, steps: int):
     return out
 
 
+def _critic_updates(run, step: int) -> int:
+    """Critic updates a run had made by its checkpoint at `step` (the agent's first counter)."""
+    return int(ckpt.load_trainer_state(run / "checkpoints" / f"ckpt-{step:09d}")["agent"]["counters"][0])
+
+
 def test_a_run_keeping_all_points_resumes_without_its_buffer(tmp_path, tiny_cfg):
     """obs point counts 0 (the env's own): the buffer is sized at the first step, so a resume with
     no buffer.npz has none yet and still refills before updating."""
     cfg = apply_overrides(tiny_cfg, ["obs.num_object_points=0", "obs.num_background_points=0", "train.save_buffer=false"])
     run = _train_tiny(tmp_path, cfg, "run", 40)
     assert cli.main(["train", "--resume", "--steps", "60", "--out", str(run), *CLI_COMMON]) == 0
-    counters = lambda step: ckpt.load_trainer_state(run / "checkpoints" / f"ckpt-{step:09d}")["agent"]["counters"]  # noqa: E731
-    assert int(counters(60)[0]) == int(counters(40)[0])  # 20 transitions: below the refill target
+    assert _critic_updates(run, 60) == _critic_updates(run, 40)  # 20 transitions: below the refill target
 
 
 def test_a_new_run_starts_from_another_runs_networks_optimiser_and_buffer(tmp_path, tiny_cfg, capsys):
@@ -286,14 +290,12 @@ def test_ship_writes_a_run_to_commit_that_evaluates_and_resumes_without_its_buff
     assert len(list(csv.DictReader(open(x / "progress.csv")))) > len(list(csv.DictReader(open(shipped / "progress.csv"))))
     # ... and no updates until it holds train.refill_transitions (capped at the 500-transition buffer):
     # the loaded policy collects first, so the critic does not over-fit a few transitions
-    critic_updates = lambda folder, step: int(ckpt.load_trainer_state(folder / "checkpoints" / f"ckpt-{step:09d}")
-                                              ["agent"]["counters"][0])  # noqa: E731
-    assert critic_updates(x, 60) == critic_updates(shipped, 40)
+    assert _critic_updates(x, 60) == _critic_updates(shipped, 40)
     y = tmp_path / "y"
     shutil.copytree(shipped, y)
     assert cli.main(["train", "--resume", "--steps", "60", "--out", str(y), "--set", "train.refill_transitions=10",
                      *CLI_COMMON]) == 0
-    assert critic_updates(y, 60) > critic_updates(shipped, 40)
+    assert _critic_updates(y, 60) > _critic_updates(shipped, 40)
     capsys.readouterr()
     assert cli.main(["ship", "--run", str(run), "--out", str(shipped)]) == 2
     assert "already holds" in capsys.readouterr().err
