@@ -12,6 +12,7 @@ COMMANDS = {
     "train": "hacman_drake.learning.commands",
     "eval": "hacman_drake.learning.commands",
     "ship": "hacman_drake.learning.commands",
+    "compare": "hacman_drake.learning.commands",
     "objects": "hacman_drake.objects.commands",
     "crosscheck": "hacman_drake.twin.commands",
     "run": "hacman_drake.policy.commands",

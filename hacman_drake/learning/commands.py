@@ -86,6 +86,11 @@ def add_parser(subparsers) -> None:
     e.add_argument("--in-process", action="store_true")
     e.set_defaults(func=run_eval)
 
+    c = subparsers.add_parser("compare", help="compare two evals of the same episodes (same --seed, --episodes "
+                                              "and --workers) episode by episode: exact McNemar test")
+    c.add_argument("evals", nargs=2, metavar="EVAL", help="eval results folders (holding episodes.json)")
+    c.set_defaults(func=run_compare)
+
 
 def _load_cfg(name: str | None, device: str):
     from hacman_drake.learning.configs import load_config, named_config
@@ -280,7 +285,8 @@ def run_eval(args: argparse.Namespace) -> int:
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
     add_turn_over_rows(summary, records)
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
-                    "env_overrides": overrides, "trained_steps": meta.get("step")})
+                    "env_overrides": overrides, "trained_steps": meta.get("step"), "seed": args.seed,
+                    "workers": collector.num_envs})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))
@@ -290,4 +296,33 @@ def run_eval(args: argparse.Namespace) -> int:
               f"(95% CI {alo:.3f}-{ahi:.3f})")
     print(f"success {summary['success_rate']:.3f} (95% CI {summary['ci95'][0]:.3f}-{summary['ci95'][1]:.3f}), "
           f"results in {out}")
+    return 0
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    import json
+
+    from hacman_drake.learning.evaluate import paired_comparison
+
+    runs = []
+    for d in map(Path, args.evals):
+        try:
+            records = json.loads((d / "episodes.json").read_text())
+            summary = json.loads((d / "results.json").read_text()) if (d / "results.json").exists() else {}
+        except (OSError, ValueError) as err:
+            return _fail("compare", f"{d}: no readable episodes.json ({err})")
+        runs.append((d, records, summary))
+    (da, ra, sa), (db, rb, sb) = runs
+    for key in ("variant", "split", "max_steps", "seed", "workers"):
+        if key in sa and key in sb and sa[key] != sb[key]:
+            return _fail("compare", f"the evals differ in {key} ({sa[key]!r} vs {sb[key]!r}): not the same episodes")
+    try:
+        c = paired_comparison(ra, rb)
+    except ValueError as err:
+        return _fail("compare", str(err))
+    n = c["episodes"]
+    ka, kb = c["both"] + c["a_only"], c["both"] + c["b_only"]
+    print(f"A {da}: {ka}/{n} = {ka / n:.3f}\nB {db}: {kb}/{n} = {kb / n:.3f}")
+    print(f"same {n} episodes: both succeed {c['both']}, A only {c['a_only']}, B only {c['b_only']}, "
+          f"neither {c['neither']}; exact McNemar p = {c['mcnemar_p']:.3g}")
     return 0

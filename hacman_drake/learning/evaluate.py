@@ -10,53 +10,100 @@ import numpy as np
 from hacman_drake.learning.collect import Collector
 from hacman_drake.learning.location_policy import HybridPolicy
 from hacman_drake.learning.observations import to_learner_obs
+from hacman_drake.perception.goal_flow import mean_flow_distance
 from hacman_drake.poses import GOAL_TURN_DEG
-from hacman_drake.task.summary import summarize, wilson_interval  # noqa: F401 (eval's summary is the task's)
+from hacman_drake.task.summary import paired_counts, summarize, wilson_interval  # noqa: F401 (eval's summary is the task's)
 
 
 def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: int, rng: np.random.Generator,
                  mode: str = "greedy") -> list[dict]:
-    """Run exactly `episodes` episodes, split evenly over the collector's envs (no short-episode bias)."""
-    quota = [episodes // collector.num_envs + (i < episodes % collector.num_envs) for i in range(collector.num_envs)]
+    """Run exactly `episodes` episodes, split evenly over the collector's envs (no short-episode bias).
+
+    Env i runs its own fixed stream of episodes (its seed, then reset after reset) and subsamples
+    its points with a generator of its own, so its k-th episode is the same start, goal and draws
+    whatever the policy does and however the envs interleave. Each record names it (`env`,
+    `episode`) and the records come back in that order: two evals with the same seed and number of
+    envs can be compared episode by episode (`paired_comparison`).
+    """
+    n = collector.num_envs
+    quota = [episodes // n + (i < episodes % n) for i in range(n)]
+    env_rngs = rng.spawn(n)
     obs = collector.reset()
-    ret = [0.0] * collector.num_envs
-    length = [0] * collector.num_envs
+    ret, length, index = [0.0] * n, [0] * n, [0] * n
+    start = [_start_distance(o) for o in obs]
     records: list[dict] = []
+
+    def finish(i: int, record: dict, next_obs: dict) -> None:
+        records.append({"env": i, "episode": index[i], "start_distance": start[i], **record})
+        quota[i] -= 1
+        index[i] += 1
+        obs[i], ret[i], length[i], start[i] = next_obs, 0.0, 0, _start_distance(next_obs)
+
     while any(q > 0 for q in quota):
         active = [i for i, q in enumerate(quota) if q > 0]
-        lobs = [to_learner_obs(obs[i], obs_cfg, rng) for i in active]  # as HybridPolicy.observe
+        lobs = [to_learner_obs(obs[i], obs_cfg, env_rngs[i]) for i in active]  # as HybridPolicy.observe
         acts, _ = policy.act(lobs, mode, rng)
-        full: list = [None] * collector.num_envs
+        full: list = [None] * n
         for i, a in zip(active, acts):
             full[i] = a
         for i, res in enumerate(collector.step(full)):
             if res is None:
                 continue
             if res.error is not None:
-                records.append({"success": False, "goal_distance": float("nan"), "return": ret[i],
-                                "length": length[i], "error": res.error.strip().splitlines()[-1]})
-                quota[i] -= 1
-                obs[i], ret[i], length[i] = res.reset_obs, 0.0, 0
+                finish(i, {"success": False, "goal_distance": float("nan"), "return": ret[i],
+                           "length": length[i], "error": res.error.strip().splitlines()[-1]}, res.reset_obs)
                 continue
             ret[i] += res.reward
             length[i] += 1
             if res.terminated or res.truncated:
                 info = res.info
-                records.append({"success": bool(info.get("success", False)),
-                                "goal_distance": float(info.get("goal_distance", float("nan"))),
-                                "return": ret[i], "length": length[i],
-                                "category": str(info.get("object_category", "all")),
-                                "object": str(info.get("object_name", "")),
-                                "out_of_bin": bool(info.get("out_of_bin", False)),
-                                "goal_turn_deg": float(info.get("goal_turn_deg", float("nan"))),
-                                # ground truth beside the flow-based success (differs with registration)
-                                "true_success": bool(info.get("true_success", info.get("success", False))),
-                                "true_goal_distance": float(info.get("true_goal_distance", info.get("goal_distance", float("nan"))))})
-                quota[i] -= 1
-                obs[i], ret[i], length[i] = res.reset_obs, 0.0, 0
+                finish(i, {"success": bool(info.get("success", False)),
+                           "goal_distance": float(info.get("goal_distance", float("nan"))),
+                           "return": ret[i], "length": length[i],
+                           "category": str(info.get("object_category", "all")),
+                           "object": str(info.get("object_name", "")),
+                           "out_of_bin": bool(info.get("out_of_bin", False)),
+                           "goal_turn_deg": float(info.get("goal_turn_deg", float("nan"))),
+                           # ground truth beside the flow-based success (differs with registration)
+                           "true_success": bool(info.get("true_success", info.get("success", False))),
+                           "true_goal_distance": float(info.get("true_goal_distance",
+                                                                info.get("goal_distance", float("nan"))))},
+                       res.reset_obs)
             else:
                 obs[i] = res.obs
-    return records
+    return sorted(records, key=lambda r: (r["env"], r["episode"]))
+
+
+def _start_distance(obs: dict) -> float:
+    """The goal distance an episode starts at: with the object and episode it identifies the
+    episode, so a paired comparison can check that both evals ran the same ones."""
+    if "flow" not in obs or "object_mask" not in obs:
+        return float("nan")
+    return float(mean_flow_distance(obs["flow"], obs["object_mask"]))
+
+
+def paired_comparison(a: list[dict], b: list[dict], tolerance: float = 1e-4) -> dict:
+    """Episode-by-episode comparison of two evals of the same episodes (same seed, episodes and
+    envs): counts of both / a only / b only / neither and the exact McNemar p-value. Raises
+    ValueError when the records are not the same episodes."""
+    key = lambda r: (r.get("env"), r.get("episode"))  # noqa: E731
+    if any(None in key(r) for r in (*a, *b)):
+        raise ValueError("records without `env` and `episode` (evals before they were recorded) cannot be paired")
+    ka, kb = {key(r): r for r in a}, {key(r): r for r in b}
+    if ka.keys() != kb.keys():
+        raise ValueError(f"the evals ran different episodes ({len(ka)} vs {len(kb)}, "
+                         f"{len(ka.keys() & kb.keys())} in common): give both the same --seed, --episodes and --workers")
+    keys = sorted(ka)
+    for k in keys:
+        ra, rb = ka[k], kb[k]
+        da, db = ra.get("start_distance", float("nan")), rb.get("start_distance", float("nan"))
+        differ = ra.get("object") != rb.get("object") or (
+            np.isfinite(da) and np.isfinite(db) and abs(da - db) > tolerance)
+        if differ:
+            raise ValueError(f"env {k[0]} episode {k[1]} differs between the evals (object {ra.get('object')!r} "
+                             f"vs {rb.get('object')!r}, start distance {da:.4f} vs {db:.4f} m): not the same episodes")
+    return {"episodes": len(keys),
+            **paired_counts([ka[k]["success"] for k in keys], [kb[k]["success"] for k in keys])}
 
 
 def _add_row(summary: dict, rs: list[dict], label: str, **extra) -> None:

@@ -1,8 +1,9 @@
 """Wilson interval and the evaluation summary."""
 
+import numpy as np
 import pytest
 
-from hacman_drake.learning.evaluate import summarize, wilson_interval
+from hacman_drake.learning.evaluate import paired_comparison, summarize, wilson_interval
 
 
 def test_wilson_interval_known_values():
@@ -21,3 +22,61 @@ def test_summary_per_category():
     assert s["success_rate"] == pytest.approx(2 / 3)
     assert s["per_category"]["box"]["success_rate"] == 0.5 and s["per_category"]["mug"]["episodes"] == 1
     assert s["final_distance"]["median"] == pytest.approx(0.02)
+
+
+def _toy_eval(cfg, agent_seed: int, episodes: int = 7, envs: int = 3, seed: int = 5):
+    from hacman_drake.learning.agents import make_agent, make_policy
+    from hacman_drake.learning.collect import InProcessCollector
+    from hacman_drake.learning.evaluate import run_episodes
+
+    policy = make_policy(make_agent(cfg, seed=agent_seed), cfg)
+    col = InProcessCollector("toy-planar", envs, seed=seed)
+    try:
+        return run_episodes(policy, col, cfg.obs, episodes, np.random.default_rng(seed))
+    finally:
+        col.close()
+
+
+def test_two_policies_evaluated_on_one_seed_face_the_same_episodes(tiny_cfg):
+    """Episode k of env i is the same start and goal whatever the policy does, so two checkpoints'
+    evals pair up episode by episode (their episodes end at different times and interleave
+    differently; records come back ordered by env and episode)."""
+    a, b = _toy_eval(tiny_cfg, agent_seed=0), _toy_eval(tiny_cfg, agent_seed=1)
+    assert [(r["env"], r["episode"]) for r in a] == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (2, 0), (2, 1)]
+    assert [(r["env"], r["episode"]) for r in b] == [(r["env"], r["episode"]) for r in a]
+    assert [r["start_distance"] for r in a] == pytest.approx([r["start_distance"] for r in b], abs=1e-9)
+    assert len({round(r["start_distance"], 6) for r in a}) == 7  # distinct episodes
+    assert [r["length"] for r in a] != [r["length"] for r in b]  # the policies do act differently
+    c = paired_comparison(a, b)
+    assert c["episodes"] == 7 and c["both"] + c["a_only"] + c["b_only"] + c["neither"] == 7
+    assert 0.0 < c["mcnemar_p"] <= 1.0
+
+
+def test_evals_of_different_episodes_are_refused():
+    ep = lambda env, k, d: {"env": env, "episode": k, "start_distance": d, "object": "cube", "success": True}  # noqa: E731
+    a = [ep(0, 0, 0.10), ep(0, 1, 0.20)]
+    with pytest.raises(ValueError, match="different episodes"):
+        paired_comparison(a, a[:1])
+    with pytest.raises(ValueError, match="not the same episodes"):
+        paired_comparison(a, [ep(0, 0, 0.10), ep(0, 1, 0.25)])
+    with pytest.raises(ValueError, match="cannot be paired"):
+        paired_comparison([{"success": True}], [{"success": False}])
+    assert paired_comparison(a, [ep(0, 0, 0.10), {**ep(0, 1, 0.20), "success": False}])["a_only"] == 1
+
+
+def test_compare_command_pairs_two_eval_folders(tmp_path, capsys):
+    import json
+
+    from hacman_drake.cli import main
+
+    ep = lambda k, ok: {"env": 0, "episode": k, "start_distance": 0.1 + k, "object": "cube", "success": ok}  # noqa: E731
+    for name, oks in (("a", [True, True, False]), ("b", [False, True, False])):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "episodes.json").write_text(json.dumps([ep(k, ok) for k, ok in enumerate(oks)]))
+        (tmp_path / name / "results.json").write_text(json.dumps({"seed": 3, "workers": 1}))
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    assert "2/3" in out and "1/3" in out and "A only 1, B only 0" in out
+    (tmp_path / "b" / "results.json").write_text(json.dumps({"seed": 4, "workers": 1}))
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 2
+    assert "differ in seed" in capsys.readouterr().err

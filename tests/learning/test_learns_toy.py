@@ -35,7 +35,9 @@ def _run(tmp_path, steps, extra=()):
 
 
 def test_hybrid_td3_learns_toy_push(tmp_path):
-    before, after, wall = _run(tmp_path, steps=700)
+    """1000 steps: after 700 the greedy policy is still on the edge (0.23-0.47 over 30 episodes,
+    depending only on the eval's point draws); after 1000 it scored 0.80-1.00 on every draw tried."""
+    before, after, wall = _run(tmp_path, steps=1000)
     print(f"greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s")
     assert after >= 0.4 and after - before >= 0.25
 
