@@ -29,6 +29,10 @@ class ContinuousPolicy:
         self.layout = cfg.action.layout  # the push's options its motion follows
         self._rng = np.random.default_rng(seed)
 
+    def reset(self, seed: int) -> None:
+        """Reseed decide()'s subsampling (as HybridPolicy.reset): an episode's decisions depend on its seed alone."""
+        self._rng = np.random.default_rng(seed)
+
     @property
     def observes_state(self) -> bool:
         """A state baseline: its observation is the pose vector (envs/action_modes.state_vector)."""

@@ -106,6 +106,9 @@ class PolicyRunner:
     def run_episode(self, episode: Episode, keep_frames: bool = False) -> EpisodeResult:
         world = self.world_for(episode.spec, episode.scene_specs)
         task, cfg, root = world.task, self.config, world.root
+        reseed = getattr(self.policy, "reset", None)  # a learned policy's point subsampling
+        if reseed is not None:  # by the episode, not by how many decisions came before it
+            reseed(episode.sampling_seed)
         if self.goal_source == "registration":  # record the goal cloud as a real setup would (the target alone)
             self._reset(world, episode, episode.X_WG, [parking_pose(i) for i in range(len(episode.X_WS))])
             self._set_goal(world, goal_cloud_of(world.observe()))

@@ -155,3 +155,19 @@ def test_a_two_primitive_6d_motion_checkpoint_runs_as_a_drake_system(tmp_path):
     assert obs["primitive_valid"].shape == (len(obs["points"]), 2)
     action = policy.decide(obs).action
     assert obs["primitive_valid"][action["point"], action["primitive"]] > 0.5 and action["motion"].shape == (6,)
+
+
+def test_an_episode_runs_the_same_alone_and_after_others(untrained_checkpoint):
+    """`run`'s episode k depends on its seed alone: the policy's subsampling is reseeded by the
+    episode, so it plays out the same whether it comes first or after another episode."""
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+
+    cfg, sc, eps = _episodes(2)
+    alone = PolicyRunner(load_greedy_policy(untrained_checkpoint, device="cpu"), cfg, sc).run_episode(eps[1])
+    runner = PolicyRunner(load_greedy_policy(untrained_checkpoint, device="cpu"), cfg, sc)
+    runner.run_episode(eps[0])
+    second = runner.run_episode(eps[1])
+    assert second.steps == alone.steps
+    np.testing.assert_allclose([c.chosen_point for c in second.critic_maps],
+                               [c.chosen_point for c in alone.critic_maps], atol=1e-9)
+    assert second.goal_distance == pytest.approx(alone.goal_distance, abs=1e-3)
