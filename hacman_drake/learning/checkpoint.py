@@ -198,12 +198,25 @@ def load_trainer_state(folder: Path) -> dict:
         raise CheckpointError(f"{folder}/trainer_state.pt is corrupt: {err}") from err
 
 
-def load_policy(path: str | Path, device: str | torch.device = "cpu"):
+def load_policy(path: str | Path, device: str | torch.device = "cpu", observation: list[str] | tuple = ()):
     """(the config's learner with loaded weights, config, meta): what `eval` and `demo` need, nothing else.
-    HybridTD3 for HACMan and its ablations, ContinuousTD3 for the baselines (learning/agents.py)."""
+    HybridTD3 for HACMan and its ablations, ContinuousTD3 for the baselines (learning/agents.py).
+
+    `observation` ("KEY=VALUE", configs.OBSERVATION_KEYS only) runs the weights at another point
+    count or sampling plan, which leave the networks' shapes alone (eval --set)."""
     from hacman_drake.learning.agents import make_agent
+    from hacman_drake.learning.configs import OBSERVATION_KEYS, apply_overrides
 
     _, cfg, weights, meta = load_checkpoint(path)
+    others = [kv for kv in observation if kv.split("=", 1)[0].strip() not in OBSERVATION_KEYS]
+    if others:
+        raise CheckpointError(f"{', '.join(others)}: only the observation ({', '.join(OBSERVATION_KEYS)}) "
+                              "may change for a trained checkpoint")
+    if observation:
+        try:
+            cfg = apply_overrides(cfg, list(observation))
+        except (KeyError, ValueError, TypeError) as err:
+            raise CheckpointError(f"--set: {err}") from err
     agent = make_agent(cfg, device=device)
     try:
         agent.load_state_dict(weights, weights_only=True)

@@ -84,6 +84,9 @@ def add_parser(subparsers) -> None:
                    help="goal flow from ground truth (default) or point-cloud registration; with registration "
                         "both flow success and actual success are reported")
     e.add_argument("--in-process", action="store_true")
+    e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="run the weights at another observation: point counts or sampling plan "
+                        "(obs.num_object_points, network.backbone.sa1_ratio, ...); the results folder says so")
     e.set_defaults(func=run_eval)
 
     c = subparsers.add_parser("compare", help="compare two evals of the same episodes (same --seed, --episodes "
@@ -234,7 +237,7 @@ def run_eval(args: argparse.Namespace) -> int:
     device = args.device or _default_device()
     try:
         folder = resolve(args.checkpoint)
-        agent, cfg, meta = load_policy(folder, device)
+        agent, cfg, meta = load_policy(folder, device, observation=args.set)
     except CheckpointError as err:
         return _fail("eval", str(err))
     variant = args.variant or meta.get("variant") or "single-planar"
@@ -267,6 +270,8 @@ def run_eval(args: argparse.Namespace) -> int:
 
     max_steps = episode_steps(variant, overrides)
     length = "" if max_steps == 10 else f"-{max_steps}steps"  # a result says its episode length
+    if args.set:  # and the observation it ran at, when not the trained one
+        length += f"-obs{cfg.obs.num_object_points}+{cfg.obs.num_background_points}"
     out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}{length}"
     problem = check_out_dir(out)
     if problem:
@@ -285,7 +290,7 @@ def run_eval(args: argparse.Namespace) -> int:
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
     add_turn_over_rows(summary, records)
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
-                    "env_overrides": overrides, "trained_steps": meta.get("step"), "seed": args.seed,
+                    "env_overrides": overrides, "trained_steps": meta.get("step"), "seed": args.seed, "observation_overrides": args.set,
                     "workers": collector.num_envs})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")

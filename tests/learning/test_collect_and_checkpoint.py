@@ -90,6 +90,16 @@ def test_cli_train_then_eval(tmp_path, tiny_cfg, capsys):
     assert (tmp_path / "ev" / "final_distance_hist.png").stat().st_size > 1000
     assert "box" in res["per_category"]
     assert cli.main(["eval", "--checkpoint", str(tmp_path / "missing")]) == 2
+    # the same weights at a denser observation (the networks' shapes do not depend on it), and a
+    # key that would change them refused
+    rc = cli.main(["eval", "--checkpoint", str(out), "--episodes", "2", "--workers", "1", "--in-process",
+                   "--out", str(tmp_path / "ev-dense"), "--device", "cpu", "--set", "obs.num_object_points=48"])
+    assert rc == 0
+    dense = json.loads((tmp_path / "ev-dense" / "results.json").read_text())
+    assert dense["observation_overrides"] == ["obs.num_object_points=48"]
+    assert cli.main(["eval", "--checkpoint", str(out), "--episodes", "2", "--in-process", "--out",
+                     str(tmp_path / "ev-bad"), "--set", "algo.lr=0.1"]) == 2
+    assert "only the observation" in capsys.readouterr().err
 
 
 def _overlap_run(path, cfg, processes):
