@@ -230,7 +230,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.learning.checkpoint import CheckpointError, load_policy, resolve
     from hacman_drake.learning.collect import make_collector
     from hacman_drake.learning.evaluate import (add_subset_row, add_turn_over_rows, format_table, run_episodes,
-                                                summarize, write_report)
+                                                success_within_steps, summarize, write_report)
     from hacman_drake.learning.agents import env_options, make_policy
     from hacman_drake.objects.dataset import common_categories, object_set_for_split, object_set_members
 
@@ -289,6 +289,7 @@ def run_eval(args: argparse.Namespace) -> int:
     if common is not None and ran_on_the_set:  # the paper's Table 3 "common categories" row (not for the toy); names carry "@<scale>"
         add_subset_row(summary, records, common, f"{object_set} (common categories)")
     add_turn_over_rows(summary, records)
+    summary["success_within_steps"] = success_within_steps(records, max_steps)
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
                     "env_overrides": overrides, "trained_steps": meta.get("step"), "seed": args.seed, "observation_overrides": args.set,
                     "workers": collector.num_envs})
@@ -299,6 +300,8 @@ def run_eval(args: argparse.Namespace) -> int:
         alo, ahi = summary["actual_ci95"]
         print(f"flow success {summary['success_rate']:.3f}, actual success {summary['actual_success_rate']:.3f} "
               f"(95% CI {alo:.3f}-{ahi:.3f})")
+    if max_steps > 10:
+        print(f"success within 10 steps {summary['success_within_steps'][9]:.3f} (the same episodes)")
     print(f"success {summary['success_rate']:.3f} (95% CI {summary['ci95'][0]:.3f}-{summary['ci95'][1]:.3f}), "
           f"results in {out}")
     return 0

@@ -130,6 +130,16 @@ def add_turn_over_rows(summary: dict, records: list[dict], threshold_deg: float 
         _add_row(summary, turned, f"goal turned over (>= {threshold_deg:.0f} deg)")
 
 
+def success_within_steps(records: list[dict], max_steps: int) -> list[float]:
+    """Share of episodes solved within k steps, k = 1..max_steps (the paper's App. C.8 curve).
+
+    An episode ends at its first success and the policy does not see the step count, so an eval at
+    30 steps also gives, on the same episodes, what a limit of 10 would have: the k-th value."""
+    n = len(records)
+    lengths = np.array([r["length"] for r in records if r["success"]], int)
+    return [float((lengths <= k).sum() / n) if n else 0.0 for k in range(1, max_steps + 1)]
+
+
 def format_table(summary: dict) -> str:
     rows = summary.get("rows", {})
     w = max([20, *(len(label) for label in rows)])
@@ -170,3 +180,17 @@ def write_report(records: list[dict], summary: dict, out_dir: str | Path, thresh
     fig.tight_layout()
     fig.savefig(out / "final_distance_hist.png", dpi=120)
     plt.close(fig)
+    within = summary.get("success_within_steps")
+    if within and len(within) > 10:  # longer episodes than the paper's 10: where success comes from
+        fig, ax = plt.subplots(figsize=(5, 3.2))
+        k = np.arange(1, len(within) + 1)
+        ax.step(k, within, where="post", color="tab:blue")
+        ax.axvline(10, color="k", ls="--", label="the paper's limit (10 steps)")
+        ax.set_xlabel("maximum episode length (steps)")
+        ax.set_ylabel("success rate")
+        ax.set_ylim(0, 1)
+        ax.set_title(f"success within k steps ({len(records)} episodes)")
+        ax.legend(loc="lower right")
+        fig.tight_layout()
+        fig.savefig(out / "success_within_steps.png", dpi=120)
+        plt.close(fig)

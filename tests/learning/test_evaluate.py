@@ -80,3 +80,16 @@ def test_compare_command_pairs_two_eval_folders(tmp_path, capsys):
     (tmp_path / "b" / "results.json").write_text(json.dumps({"seed": 4, "workers": 1}))
     assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 2
     assert "differ in seed" in capsys.readouterr().err
+
+
+def test_success_within_k_steps_counts_episodes_solved_by_step_k(tmp_path):
+    from hacman_drake.learning.evaluate import success_within_steps, write_report
+
+    recs = [{"success": True, "length": 2, "goal_distance": 0.01}, {"success": True, "length": 12, "goal_distance": 0.02},
+            {"success": False, "length": 30, "goal_distance": 0.09}, {"success": True, "length": 5, "goal_distance": 0.02}]
+    within = success_within_steps(recs, 30)
+    assert len(within) == 30 and within[0] == 0.0 and within[1] == 0.25
+    assert within[9] == 0.5 and within[29] == 0.75  # 10 steps: two of the four; 30: three
+    summary = {**summarize(recs), "success_within_steps": within}
+    write_report(recs, summary, tmp_path)
+    assert (tmp_path / "success_within_steps.png").stat().st_size > 5000
