@@ -22,9 +22,10 @@ def find_default_checkpoint() -> Path | None:
     return None
 
 
-def load_greedy_policy(path: str | Path, device: str = "auto", seed: int = 0):
+def load_greedy_policy(path: str | Path, device: str = "auto", seed: int = 0, observation: list[str] | tuple = ()):
     """The checkpoint's HybridPolicy on CPU or CUDA ("auto" picks CUDA when present); `seed`
-    seeds its subsampling of each observation to the learner's point counts."""
+    seeds its subsampling of each observation to the learner's point counts. `observation`
+    ("KEY=VALUE", configs.OBSERVATION_KEYS) runs the weights at other point counts (run --set)."""
     import torch
 
     from hacman_drake.learning.checkpoint import load_policy
@@ -32,5 +33,5 @@ def load_greedy_policy(path: str | Path, device: str = "auto", seed: int = 0):
 
     if device == "auto":
         device = "cuda" if torch.cuda.is_available() else "cpu"
-    agent, cfg, meta = load_policy(Path(path), device=device)
+    agent, cfg, meta = load_policy(Path(path), device=device, observation=observation)
     return make_policy(agent, cfg, seed=seed, meta=meta)  # HybridPolicy, or a baseline's ContinuousPolicy

@@ -33,6 +33,9 @@ def add_parser(subparsers) -> None:
                         f"the object by >= {TILT_PICTURE_DEG:.0f} degrees (a tip over or a flip; 6D goals)")
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="env config override, e.g. scene_objects=5 for a cluttered bin (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="run the checkpoint's weights at another observation, e.g. obs.num_object_points=400 "
+                        "for a denser critic map (the keys eval --set takes)")
     p.set_defaults(func=run_command)
 
 
@@ -44,13 +47,15 @@ def _policy(args):
     from hacman_drake.policy.scripted import ScriptedPolicy
 
     if args.policy == "scripted":
+        if args.set:
+            raise SystemExit("hacman-drake run: --set changes a checkpoint's observation; the scripted policy has none")
         return "scripted", ScriptedPolicy()
     path = args.checkpoint or find_default_checkpoint()
     if path is None:
         raise SystemExit("hacman-drake run: no --checkpoint given and no shipped checkpoint under models/checkpoints/")
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
-    policy = load_greedy_policy(path, device=args.device)
+    policy = load_greedy_policy(path, device=args.device, observation=args.set)
     if getattr(policy, "observes_state", False) and args.goal_source != "ground_truth":
         from hacman_drake.config_checks import ConfigError
 
@@ -169,6 +174,7 @@ def _run_episodes(args: argparse.Namespace) -> int:
     lo, hi = stats["ci95"]
     summary = {
         "policy": name, "object_set": args.object, "variant": args.variant, "episodes": n,
+        "observation_overrides": args.set,
         "goal_source": args.goal_source,
         "success_rate": stats["success_rate"], "ci95": stats["ci95"],
         # the paper's Table 7: flow success (what the robot believes) vs actual success (ground truth)

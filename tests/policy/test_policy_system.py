@@ -1,5 +1,7 @@
 """The policy as a Drake system: closed-loop episodes inside one Simulator, with a real checkpoint."""
 
+import dataclasses as dc
+
 import numpy as np
 import pytest
 
@@ -171,3 +173,19 @@ def test_an_episode_runs_the_same_alone_and_after_others(untrained_checkpoint):
     np.testing.assert_allclose([c.chosen_point for c in second.critic_maps],
                                [c.chosen_point for c in alone.critic_maps], atol=1e-9)
     assert second.goal_distance == pytest.approx(alone.goal_distance, abs=1e-3)
+
+
+def test_run_takes_a_checkpoint_at_a_denser_observation(untrained_checkpoint, capsys):
+    """`run --set obs.num_object_points=N` scores N object points per decision with the same
+    weights (a denser critic map); keys that would change the networks are refused."""
+    from hacman_drake.cli import main
+    from hacman_drake.policy.checkpoint_policy import load_greedy_policy
+
+    policy = load_greedy_policy(untrained_checkpoint, device="cpu", observation=["obs.num_object_points=96"])
+    assert policy.obs_cfg.num_object_points == 96
+    cfg, sc, eps = _episodes(1)
+    res = PolicyRunner(policy, dc.replace(cfg, max_steps=1), sc).run_episode(eps[0])
+    assert (res.critic_maps[0].object_mask_k > 0.5).sum() > 32  # cpu-small trains on 32
+    assert main(["run", "--checkpoint", str(untrained_checkpoint), "--set", "network.backbone.sa1_mlp=[8]",
+                 "--episodes", "1"]) == 2
+    assert "only the observation" in capsys.readouterr().err
