@@ -72,7 +72,7 @@ def test_compiled_learner_learns_the_toy_like_eager(tmp_path):
 
     out = {}
     for flag in ("false", "true"):
-        before, after, wall = _run(tmp_path / flag, steps=700, extra=[f"train.compile={flag}"])
+        before, after, wall = _run(tmp_path / flag, steps=1000, extra=[f"train.compile={flag}"])
         out[flag] = after
         print(f"compile={flag}: greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s")
     assert out["false"] >= 0.3 and out["true"] >= 0.3

@@ -45,12 +45,13 @@ def test_hybrid_td3_learns_toy_push(tmp_path):
 @pytest.mark.slow
 def test_bf16_learns_like_fp32(tmp_path):
     """Same seed, same short toy run, networks in fp32 and under bf16 autocast: both learn, and
-    the greedy success and the training curve agree within the noise of 30 episodes."""
+    the greedy success and the training curve agree within the noise of 30 episodes. 1000 steps,
+    as test_hybrid_td3_learns_toy_push: at 700 the greedy score hangs on the eval's point draws."""
     import csv
 
     out = {}
     for prec in ("fp32", "bf16"):
-        before, after, wall = _run(tmp_path / prec, steps=700, extra=[f"network.precision={prec}"])
+        before, after, wall = _run(tmp_path / prec, steps=1000, extra=[f"network.precision={prec}"])
         rows = list(csv.DictReader(open(tmp_path / prec / "run" / "progress.csv")))
         out[prec] = (before, after, [float(r["train_success"]) for r in rows], wall)
         print(f"{prec}: greedy success {before:.2f} -> {after:.2f} in {wall:.0f} s; "
