@@ -205,10 +205,10 @@ def load_policy(path: str | Path, device: str | torch.device = "cpu", observatio
     `observation` ("KEY=VALUE", configs.OBSERVATION_KEYS only) runs the weights at another point
     count or sampling plan, which leave the networks' shapes alone (eval --set)."""
     from hacman_drake.learning.agents import make_agent
-    from hacman_drake.learning.configs import OBSERVATION_KEYS, apply_overrides
+    from hacman_drake.learning.configs import OBSERVATION_KEYS, apply_overrides, overrides_outside
 
     _, cfg, weights, meta = load_checkpoint(path)
-    others = [kv for kv in observation if kv.split("=", 1)[0].strip() not in OBSERVATION_KEYS]
+    others = overrides_outside(list(observation), OBSERVATION_KEYS)
     if others:
         raise CheckpointError(f"{', '.join(others)}: only the observation ({', '.join(OBSERVATION_KEYS)}) "
                               "may change for a trained checkpoint")

@@ -127,9 +127,9 @@ def _resume_settings(args: argparse.Namespace, out: Path) -> tuple[dict, str | N
         if value is not None and value != recorded:
             return rec, (f"--resume continues the run recorded in {out} ({flag.lstrip('-')} {recorded!r}); "
                          f"{flag} {value!r} conflicts with it. Drop the flag, or start a new run with another --out")
-    from hacman_drake.learning.configs import RUNTIME_KEYS
+    from hacman_drake.learning.configs import RUNTIME_KEYS, overrides_outside
 
-    learning_sets = [kv for kv in args.set if kv.split("=", 1)[0].strip() not in RUNTIME_KEYS]
+    learning_sets = overrides_outside(args.set, RUNTIME_KEYS)
     for flag, value in (("--config", args.config), ("--set", learning_sets), ("--ablation", args.ablation),
                         ("--init-from", args.init_from)):
         if value:
@@ -269,10 +269,10 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.envs import episode_steps
 
     max_steps = episode_steps(variant, overrides)
-    length = "" if max_steps == 10 else f"-{max_steps}steps"  # a result says its episode length
+    suffix = "" if max_steps == 10 else f"-{max_steps}steps"  # a result says its episode length
     if args.set:  # and the observation it ran at, when not the trained one
-        length += f"-obs{cfg.obs.num_object_points}+{cfg.obs.num_background_points}"
-    out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}{length}"
+        suffix += f"-obs{cfg.obs.num_object_points}+{cfg.obs.num_background_points}"
+    out = Path(args.out) if args.out else RUNS_DIR / f"eval-{folder.name}-{variant}-{object_set}{suffix}"
     problem = check_out_dir(out)
     if problem:
         return _fail("eval", problem)
@@ -291,8 +291,9 @@ def run_eval(args: argparse.Namespace) -> int:
     add_turn_over_rows(summary, records)
     summary["success_within_steps"] = success_within_steps(records, max_steps)
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
-                    "env_overrides": overrides, "trained_steps": meta.get("step"), "seed": args.seed, "observation_overrides": args.set,
-                    "workers": collector.num_envs})
+                    "env_overrides": overrides, "trained_steps": meta.get("step"),
+                    # what makes two evals the same episodes (`compare` checks it), and the observation
+                    "seed": args.seed, "workers": collector.num_envs, "observation_overrides": args.set})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))

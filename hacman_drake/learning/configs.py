@@ -492,6 +492,12 @@ def load_config(path: str | Path, complete: bool = False) -> Config:
         raise ValueError(f"{path}: {err}") from err
 
 
+def overrides_outside(items: list[str], keys: tuple[str, ...]) -> list[str]:
+    """The `section.key=value` strings among `items` whose key is not in `keys` (what a command
+    that may change only some keys refuses)."""
+    return [item for item in items if item.split("=", 1)[0].strip() not in keys]
+
+
 def apply_overrides(cfg: Config, items: list[str]) -> Config:
     """Apply `section.key=value` strings (value parsed as YAML), e.g. `algo.initial_steps=500`."""
     d = config_to_dict(cfg)
