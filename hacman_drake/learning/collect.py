@@ -33,7 +33,9 @@ class StepResult:
 class Collector(Protocol):
     num_envs: int
 
-    def reset(self) -> list[dict]: ...
+    def reset(self, reseed: bool = False) -> list[dict]:
+        """First observations; with reseed, each env starts its seeded stream of episodes again
+        (the same episodes as a fresh collector's: evaluations that repeat their episodes)."""
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]: ...
 
@@ -64,7 +66,10 @@ class EnvRunner:
         self.env = make_env(variant, seed=seed, **overrides)
         self._first = True
 
-    def reset(self) -> dict:
+    def reset(self, reseed: bool = False) -> dict:
+        """The next episode of this env's stream; with reseed, its first episode again."""
+        if reseed:
+            self._first = True
         last: Exception | None = None
         for _ in range(3):
             try:
@@ -103,8 +108,8 @@ class InProcessCollector:
         self.runners = [EnvRunner(variant, seed + i, dict(overrides or {})) for i in range(num_envs)]
         self._pending: list[dict | None] | None = None
 
-    def reset(self) -> list[dict]:
-        return [r.reset() for r in self.runners]
+    def reset(self, reseed: bool = False) -> list[dict]:
+        return [r.reset(reseed) for r in self.runners]
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:
         return [None if a is None else r.step(a) for r, a in zip(self.runners, actions)]
@@ -130,7 +135,7 @@ def _worker(conn, variant: str, seed: int, overrides: dict) -> None:
     while True:
         cmd, arg = conn.recv()
         if cmd == "reset":
-            conn.send(("ok", runner.reset()))
+            conn.send(("ok", runner.reset(bool(arg))))
         elif cmd == "step":
             conn.send(("ok", runner.step(arg)))
         elif cmd == "close":
@@ -193,10 +198,10 @@ class ProcessCollector:
         except (BrokenPipeError, EOFError, OSError):
             return False
 
-    def _reset_one(self, i: int) -> dict:
+    def _reset_one(self, i: int, reseed: bool = False) -> dict:
         for attempt in range(2):
             try:
-                if self._send(i, ("reset", None)):
+                if self._send(i, ("reset", reseed)):
                     return self._expect(i)
             except (EOFError, OSError):
                 pass
@@ -204,14 +209,14 @@ class ProcessCollector:
                 self._restart(i)
         raise RuntimeError(f"worker {i} died again right after a restart")
 
-    def reset(self) -> list[dict]:
-        sent = [self._send(i, ("reset", None)) for i in range(self.num_envs)]
+    def reset(self, reseed: bool = False) -> list[dict]:
+        sent = [self._send(i, ("reset", reseed)) for i in range(self.num_envs)]
         out = []
         for i in range(self.num_envs):
             try:
-                out.append(self._expect(i) if sent[i] else self._reset_one(i))
+                out.append(self._expect(i) if sent[i] else self._reset_one(i, reseed))
             except (EOFError, OSError):
-                out.append(self._reset_one(i))
+                out.append(self._reset_one(i, reseed))
         return out
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:

@@ -19,16 +19,17 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
                  mode: str = "greedy") -> list[dict]:
     """Run exactly `episodes` episodes, split evenly over the collector's envs (no short-episode bias).
 
-    Env i runs its own fixed stream of episodes (its seed, then reset after reset) and subsamples
-    its points with a generator of its own, so its k-th episode is the same start, goal and draws
-    whatever the policy does and however the envs interleave. Each record names it (`env`,
-    `episode`) and the records come back in that order: two evals with the same seed and number of
-    envs can be compared episode by episode (`paired_comparison`).
+    Env i runs its own fixed stream of episodes (its seed, then reset after reset) from its start,
+    whatever the collector ran before, and subsamples its points with a generator of its own, so
+    its k-th episode is the same start, goal and draws whatever the policy does and however the
+    envs interleave. Each record names it (`env`, `episode`) and the records come back in that
+    order: two evals with the same seed and number of envs can be compared episode by episode
+    (`paired_comparison`), and so can the trainer's evals at two steps (one collector, reseeded).
     """
     n = collector.num_envs
     quota = [episodes // n + (i < episodes % n) for i in range(n)]
     env_rngs = rng.spawn(n)
-    obs = collector.reset()
+    obs = collector.reset(reseed=True)
     ret, length, index = [0.0] * n, [0] * n, [0] * n
     start = [_start_distance(o) for o in obs]
     records: list[dict] = []

@@ -22,8 +22,8 @@ def _actor_class(cpus_per_env: float):
         def __init__(self, variant: str, seed: int, overrides: dict[str, Any]):
             self.runner = EnvRunner(variant, seed, overrides)
 
-        def reset(self) -> dict:
-            return self.runner.reset()
+        def reset(self, reseed: bool = False) -> dict:
+            return self.runner.reset(reseed)
 
         def step(self, action: dict) -> StepResult:
             return self.runner.step(action)
@@ -50,10 +50,10 @@ class RayCollector:
         self.actors = [actor.remote(variant, seed + i, self.overrides) for i in range(num_envs)]
         self._pending: list | None = None
 
-    def reset(self) -> list[dict]:
+    def reset(self, reseed: bool = False) -> list[dict]:
         import ray
 
-        return ray.get([a.reset.remote() for a in self.actors])
+        return ray.get([a.reset.remote(reseed) for a in self.actors])
 
     def step(self, actions: list[dict | None]) -> list[StepResult | None]:
         self.step_async(actions)

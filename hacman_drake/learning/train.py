@@ -531,7 +531,9 @@ class Trainer:
             self._eval_collector = self.collector_factory(
                 self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.env_options,
                 processes=self.opts.processes, **self._ray_kwargs())
-        eval_rng = np.random.default_rng(self.opts.seed + self.env_steps)
+        # The same episodes and point draws at every evaluation (and after a resume): the curve's
+        # points differ by the policy only, and pair up (`paired_comparison`).
+        eval_rng = np.random.default_rng(self.opts.seed + 100_003)
         try:
             summary = summarize(run_episodes(self.policy, self._eval_collector, self.cfg.obs, episodes, eval_rng))
         except Exception:  # noqa: BLE001 - an evaluation failure must not kill training

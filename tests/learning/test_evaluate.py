@@ -52,6 +52,27 @@ def test_two_policies_evaluated_on_one_seed_face_the_same_episodes(tiny_cfg):
     assert 0.0 < c["mcnemar_p"] <= 1.0
 
 
+@pytest.mark.parametrize("processes", [False, True])
+def test_a_collector_evaluated_twice_runs_the_same_episodes_again(tiny_cfg, processes):
+    """The trainer evaluates on one collector every eval_every steps: each evaluation restarts
+    the envs' seeded streams, so its curve's points are the same episodes as a fresh eval's."""
+    from hacman_drake.learning.agents import make_agent, make_policy
+    from hacman_drake.learning.collect import make_collector
+    from hacman_drake.learning.evaluate import run_episodes
+
+    policy = make_policy(make_agent(tiny_cfg, seed=0), tiny_cfg)
+    col = make_collector("toy-planar", 2, seed=5, processes=processes)
+    try:
+        runs = [run_episodes(policy, col, tiny_cfg.obs, k, np.random.default_rng(9)) for k in (5, 3, 3)][1:]
+    finally:
+        col.close()
+    fresh = _toy_eval(tiny_cfg, agent_seed=0, episodes=3, envs=2, seed=5)
+    key = lambda rs: [(r["env"], r["episode"], round(r["start_distance"], 9)) for r in rs]  # noqa: E731
+    assert key(runs[0]) == key(runs[1]) == key(fresh)
+    assert [r["length"] for r in runs[0]] == [r["length"] for r in runs[1]]
+    assert paired_comparison(runs[0], fresh)["episodes"] == 3
+
+
 def test_evals_of_different_episodes_are_refused():
     ep = lambda env, k, d: {"env": env, "episode": k, "start_distance": d, "object": "cube", "success": True}  # noqa: E731
     a = [ep(0, 0, 0.10), ep(0, 1, 0.20)]

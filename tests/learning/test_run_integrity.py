@@ -313,6 +313,7 @@ class _FileSizeLimit:
 
 
 def test_io_error_at_checkpoint_is_clear_and_keeps_the_last_good_one(tmp_path, tiny_cfg):
+    tiny_cfg = apply_overrides(tiny_cfg, ["train.eval_every=1000"])  # no best-<step> written first
     out = tmp_path / "run"
     Trainer(tiny_cfg, _opts(out, 40)).run()
     root = out / "checkpoints"
