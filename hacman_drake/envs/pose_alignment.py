@@ -188,7 +188,8 @@ class PoseAlignmentEnv(gym.Env):
         check_can_step(True, False, self._closed)
         self._episode_over = False
         if seed is None and self._pending_seed is not None:
-            seed, self._pending_seed = self._pending_seed, None
+            seed = self._pending_seed
+        self._pending_seed = None  # an explicit first seed replaces it: a later reset() must not reuse it
         super().reset(seed=seed)
         cfg = self.config
         episode = sample_episode(

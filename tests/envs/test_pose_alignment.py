@@ -60,6 +60,20 @@ def test_same_seed_same_episode(env):
     assert traj[0][2] == traj[1][2]
 
 
+def test_make_envs_seed_starts_one_stream_whether_or_not_the_first_reset_names_it():
+    """make_env(seed=s) then reset(seed=s): the second reset goes on to a new episode (it used to
+    apply the pending s again and repeat the first), the same stream as reset() then reset()."""
+    def starts(e, first_seed):
+        first, _ = e.reset(seed=first_seed)
+        second, _ = e.reset()
+        return [mean_flow_distance(o["flow"], o["object_mask"]) for o in (first, second)]
+
+    with make_env("single-planar", seed=5) as named, make_env("single-planar", seed=5) as pending:
+        a, b = starts(named, 5), starts(pending, None)
+    assert a[0] != pytest.approx(a[1], abs=1e-4)
+    assert a == pytest.approx(b, abs=1e-9)
+
+
 def test_bad_actions_are_clear_errors(env):
     obs, _ = env.reset(seed=2)
     background = int(np.flatnonzero((obs["object_mask"] < 0.5) & (obs["valid"] > 0.5))[0])
