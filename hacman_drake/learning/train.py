@@ -527,13 +527,15 @@ class Trainer:
 
     def evaluate(self, episodes: int) -> dict:
         """Greedy evaluation on separate envs; keeps the best weights as checkpoints/best-<step>."""
+        # One seed for the eval envs' episode streams and the point draws: the same episodes at every
+        # evaluation (and after a resume), so the curve's points differ by the policy only and pair
+        # up (`paired_comparison`).
+        eval_seed = self.opts.seed + 100_003
         if getattr(self, "_eval_collector", None) is None:
             self._eval_collector = self.collector_factory(
-                self.opts.variant, min(self.num_envs, episodes), self.opts.seed + 100_003, self.env_options,
+                self.opts.variant, min(self.num_envs, episodes), eval_seed, self.env_options,
                 processes=self.opts.processes, **self._ray_kwargs())
-        # The same episodes and point draws at every evaluation (and after a resume): the curve's
-        # points differ by the policy only, and pair up (`paired_comparison`).
-        eval_rng = np.random.default_rng(self.opts.seed + 100_003)
+        eval_rng = np.random.default_rng(eval_seed)
         try:
             summary = summarize(run_episodes(self.policy, self._eval_collector, self.cfg.obs, episodes, eval_rng))
         except Exception:  # noqa: BLE001 - an evaluation failure must not kill training
