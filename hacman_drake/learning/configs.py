@@ -66,6 +66,12 @@ class ObsConfig:
     # "points" (HACMan and the point-cloud baselines) or "state" (the state baselines, App. B: object
     # and goal pose, + gripper pose with contact_mode "none", 7 numbers each, into an MLP)
     input: str = "points"
+    # Acting only (eval and run, `--set obs.dense_map=true`): the networks see the learner's
+    # subsample as above, and the Actor and Critic Maps are then evaluated at every object point of
+    # the env's observation (400 by default) through the last FP layer, so a policy trained on a few
+    # points chooses among, and shows, all of them. Training refuses it: the buffer and the updates
+    # see the subsample.
+    dense_map: bool = False
 
 
 @dataclass
@@ -392,7 +398,7 @@ def same_learning(a: Config, b: Config) -> bool:
 # and grouped, the matmul precision) but not a single parameter's shape: weights trained under one
 # value run under another, so `train --init-from` may change them (a fine-tune at a denser
 # observation); a replay buffer may not follow, its observations and stored FPS plan are sized by them.
-OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "network.precision",
+OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "obs.dense_map", "network.precision",
                     *(f"network.backbone.{k}" for k in ("sa1_ratio", "sa1_radius", "sa2_ratio", "sa2_radius",
                                                          "max_neighbors", "interp_k")))
 
@@ -425,7 +431,7 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
-                         "train.refill_transitions", "action"})
+                         "train.refill_transitions", "action", "obs.dense_map"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

@@ -15,7 +15,7 @@ import torch
 import torch.nn.functional as F
 
 from hacman_drake.learning.configs import Config
-from hacman_drake.learning.networks import GOAL_ENCODINGS, ActorMap, CriticMap, ObsBatch
+from hacman_drake.learning.networks import GOAL_ENCODINGS, ActorMap, CriticMap, ObsBatch, QueryPoints
 
 
 def location_weights(q_bn: torch.Tensor, candidates_bn: torch.Tensor, beta: float, mode: str = "softmax") -> torch.Tensor:
@@ -105,6 +105,12 @@ class HybridTD3:
         motion_bc3 = self.actor(obs.x_bnc, obs.plan)
         q1_bc = self.critic.q1_only(self.critic.features(obs.x_bnc, obs.plan), motion_bc3)
         return obs.to_full(q1_bc), obs.to_full(motion_bc3)
+
+    @torch.no_grad()
+    def point_values_at(self, obs: ObsBatch, query: QueryPoints) -> tuple[torch.Tensor, torch.Tensor]:
+        """(Q1 (B,q), motion (B,q,D)) at query points scored beside the set (obs.dense_map)."""
+        motion_bq3 = self.actor.forward_at(obs.x_bnc, obs.plan, query)
+        return self.critic.q1_only(self.critic.features_at(obs.x_bnc, obs.plan, query), motion_bq3), motion_bq3
 
     def _flat(self, q_bc: torch.Tensor, obs: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
         """Q over the location policy's choices and their candidate mask: points, or (point,

@@ -86,6 +86,8 @@ class HybridPolicy:
             q = np.zeros(cand.shape, np.float32)
             motion = rng.uniform(-1.0, 1.0, size=(*cand.shape, width)).astype(np.float32)
             loc_mode = "uniform"
+        elif "query_points" in batch:  # obs.dense_map: choose among all the env's object points
+            return self._act_dense(batch, mode, rng)
         else:
             obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
             q_t, m_t = self.agent.point_values(obs_t)
@@ -111,6 +113,27 @@ class HybridPolicy:
             extra["primitive"] = prim
         return actions, extra
 
+    def _act_dense(self, batch: dict[str, np.ndarray], mode: str, rng: np.random.Generator) -> tuple[list[dict], dict]:
+        """`act` with the maps evaluated at every env object point (the queries), the learner's
+        subsample as the networks' context; `learner_point` then indexes the queries."""
+        dev = self.agent.device
+        obs_t = ObsBatch.from_arrays(batch, self.net_cfg, dev, self.agent.cfg.obs.goal_encoding)
+        query = obs_t.queries(*(torch.as_tensor(batch[k], device=dev) for k in ("query_points", "query_flow", "query_valid")))
+        q_t, m_t = self.agent.point_values_at(obs_t, query)
+        q, motion = q_t.cpu().numpy(), m_t.cpu().numpy()
+        cand = batch["query_valid"] > 0.5
+        loc_mode = "greedy" if mode == "greedy" else "explore"
+        if self.algo.location_policy == "random":
+            loc_mode = "uniform"
+        pts = choose_points(q, cand, loc_mode, self.algo.beta, self.algo.epsilon, rng)
+        rows = np.arange(len(pts))
+        m_b3 = motion[rows, pts]
+        if mode == "explore" and self.algo.exploration_noise > 0:
+            m_b3 = m_b3 + rng.normal(0.0, self.algo.exploration_noise, size=m_b3.shape)
+        m_b3 = np.clip(m_b3, -1.0, 1.0).astype(np.float32)
+        actions = [{"point": int(batch["query_index"][i, pts[i]]), "motion": m_b3[i]} for i in rows]
+        return actions, {"learner_point": pts, "q": q[rows, pts], "q_map": q, "motion_map": motion, "dense": True}
+
     def decide(self, obs: dict[str, np.ndarray]) -> Decision:
         """Greedy, as at evaluation: argmax of the critic map over valid object points, with the
         actor map's motion there; the critic map comes along for display."""
@@ -120,6 +143,13 @@ class HybridPolicy:
         attach_fps([lobs], self.net_cfg.backbone)
         (action,), extra = self.act([lobs], "greedy", self._rng)
         k = int(extra["learner_point"][0])
+        if extra.get("dense"):  # the map covers every env object point, the queries
+            kq = int((lobs["query_index"] >= 0).sum())
+            critic_map = CriticMap(
+                points_k3=obs["points"][lobs["query_index"][:kq]], object_mask_k=np.ones(kq, np.float32),
+                q_k=extra["q_map"][0, :kq], motion_k3=extra["motion_map"][0, :kq],
+                chosen=k, chosen_env_index=int(action["point"]), observation=obs, layout=self.layout)
+            return Decision(action, critic_map)
         kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
         q_k, motion_k = extra["q_map"][0, :kept], extra["motion_map"][0, :kept]
         best = None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 from torch import nn
@@ -123,6 +125,18 @@ class ActorMap(nn.Module):
             return a.expand(-1, f_bnc.shape[1], *a.shape[2:])
 
 
+    def forward_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, query: "QueryPoints") -> torch.Tensor:
+        """Motion at query points outside the set (B, q, D): see `ObsBatch.queries`."""
+        _dense_supported(self)
+        with autocast(x_bnc.device, self.precision):
+            return self._out(self.backbone.forward_at(x_bnc, plan, query.x_bqc, query.up))
+
+
+def _dense_supported(net: nn.Module) -> None:
+    if net.query or net.num_primitives != 1 or not getattr(net, "per_point", True):
+        raise ValueError("dense maps (obs.dense_map) need HACMan's per-point maps with one primitive")
+
+
 class CriticMap(nn.Module):
     """Per-point features f_i and twin heads Q_k(f_i, a_i), each an MLP over [f_i, a_i].
 
@@ -161,6 +175,12 @@ class CriticMap(nn.Module):
         with autocast(x_bnc.device, self.precision):
             return self.backbone(x_bnc, plan, points_br, up_at)[0]
 
+    def features_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, query: "QueryPoints") -> torch.Tensor:
+        """Per-point features at query points outside the set (B, q, C): see `ObsBatch.queries`."""
+        _dense_supported(self)
+        with autocast(x_bnc.device, self.precision):
+            return self.backbone.forward_at(x_bnc, plan, query.x_bqc, query.up)
+
     def _heads(self, heads, f: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
         """Per-primitive Q: f (..., C), a (..., P, D) -> (..., P)."""
         return torch.stack([head(torch.cat([f, a[..., k, :].to(f.dtype)], -1)).squeeze(-1).float()
@@ -189,6 +209,21 @@ class CriticMap(nn.Module):
             q1 = torch.cat([h(torch.cat([f_bc, a_bd.to(f_bc.dtype)], -1)).float() for h in self.q1s], -1)
             q2 = torch.cat([h(torch.cat([f_bc, a_bd.to(f_bc.dtype)], -1)).float() for h in self.q2s], -1)
             return q1.gather(1, idx).squeeze(1), q2.gather(1, idx).squeeze(1)
+
+
+@dataclass
+class QueryPoints:
+    """Object points scored by the maps without entering the backbone's set (`obs.dense_map`).
+
+    The set (the learner's subsample) is the context; each query point gets the set's level-1
+    features interpolated to it plus its own input features, through the last FP layer, which is
+    exactly how a point of the set is scored. A query point that is also in the set gets the same
+    values it gets there.
+    """
+
+    x_bqc: torch.Tensor  # per-point input features (object mask, scaled flow), as ObsBatch.x_bnc
+    up: tuple[torch.Tensor, torch.Tensor]  # level1 -> query k-NN interpolation (idx, w)
+    valid_bq: torch.Tensor  # bool
 
 
 class ObsBatch:
@@ -237,6 +272,15 @@ class ObsBatch:
             self.x_bnc = torch.cat([mask_bn1, g_b7.unsqueeze(1) * mask_bn1], -1)
         else:
             self.x_bnc = torch.cat([mask_bn1, goal_label_bn.float().unsqueeze(-1) * v], -1)
+
+    def queries(self, points_bq3: torch.Tensor, flow_bq3: torch.Tensor, valid_bq: torch.Tensor) -> QueryPoints:
+        """Object points outside the set, in the set's frame, for `forward_at` / `features_at`."""
+        if self.x_bnc.shape[-1] != GOAL_ENCODINGS["flow"]:
+            raise ValueError("dense maps (obs.dense_map) need the flow goal encoding")
+        valid_bq = valid_bq.bool()
+        pos_bq3 = self.plan.normalize(points_bq3.float(), valid_bq)
+        x_bqc = point_features(flow_bq3.float(), valid_bq.float(), valid_bq, self.plan.scale_b)
+        return QueryPoints(x_bqc, self.plan.up1_query(pos_bq3), valid_bq)
 
     def to_full(self, v_bc: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
         """Scatter per-column values (B, C', ...) back to all N observed points."""

@@ -47,6 +47,16 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
     out["index"][:k] = keep
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
+    if getattr(cfg, "dense_map", False):  # every env object point, scored beside the subsample
+        qi = np.flatnonzero(obj)
+        out["query_points"] = np.zeros((len(valid), 3), np.float32)
+        out["query_flow"] = np.zeros((len(valid), 3), np.float32)
+        out["query_valid"] = np.zeros(len(valid), np.float32)
+        out["query_index"] = np.full(len(valid), -1, np.int64)
+        out["query_points"][: len(qi)] = np.asarray(obs["points"][qi], np.float16)
+        out["query_flow"][: len(qi)] = np.asarray(obs["flow"][qi], np.float16)
+        out["query_valid"][: len(qi)] = 1.0
+        out["query_index"][: len(qi)] = qi
     if "primitive_valid" in obs:  # (N, P): each primitive's precondition at each point (several primitives)
         pv = np.asarray(obs["primitive_valid"], np.float32)
         out["primitive_valid"] = np.zeros((size, pv.shape[1]), np.float32)
@@ -55,11 +65,12 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
 
 
 def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state", "primitive_valid") if k in obs_list[0])
+    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state", "primitive_valid", *QUERY_KEYS) if k in obs_list[0])
     return {k: np.stack([o[k] for o in obs_list]) for k in keys}
 
 
 FPS_KEYS = ("fps1", "fps2")
+QUERY_KEYS = ("query_points", "query_flow", "query_valid", "query_index")  # obs.dense_map
 
 
 def attach_fps(obs_list: list[dict[str, np.ndarray]], backbone_cfg) -> None:

@@ -128,11 +128,17 @@ def interpolate(feat_bmc: torch.Tensor, idx_bnk: torch.Tensor, w_bnk: torch.Tens
 
 def normalize_positions(pos_bn3: torch.Tensor, valid_bn: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Centre on the mean of valid points and scale into the unit ball; returns (pos, scale_b)."""
+    pos, scale_b, _ = _normalize(pos_bn3, valid_bn)
+    return pos, scale_b
+
+
+def _normalize(pos_bn3: torch.Tensor, valid_bn: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """normalize_positions and the frame's origin (B, 1, 3), which query points outside the set need."""
     v_bn1 = valid_bn.unsqueeze(-1).to(pos_bn3.dtype)
     centre_b13 = (pos_bn3 * v_bn1).sum(1, keepdim=True) / v_bn1.sum(1, keepdim=True).clamp_min(1.0)
     rel_bn3 = (pos_bn3 - centre_b13) * v_bn1
     scale_b = rel_bn3.norm(dim=-1).amax(dim=1).clamp_min(1e-6)
-    return rel_bn3 / scale_b.view(-1, 1, 1), scale_b
+    return rel_bn3 / scale_b.view(-1, 1, 1), scale_b, centre_b13
 
 
 # ----------------------------------------------------------------------------- sampling plan
@@ -160,6 +166,7 @@ class SamplingPlan:
     out_cols: torch.Tensor  # level-0 columns that get per-point outputs
     interp_k: int
     _up1: tuple[torch.Tensor, torch.Tensor] | None = None
+    centre_b13: torch.Tensor | None = None  # the normalised frame's origin in the input's frame
 
     def up1(self) -> tuple[torch.Tensor, torch.Tensor]:
         """level1 -> level0[out_cols] k-NN interpolation (idx, w), computed on first use: a critic
@@ -173,6 +180,18 @@ class SamplingPlan:
         """The same interpolation at r level-0 points per sample (B, r full-point indices)."""
         with torch.no_grad():
             return knn_weights(self.pos1_bm3, self.valid1_bm, gather_points(self.pos0_bn3, points_br), self.interp_k)
+
+    def normalize(self, points_bq3: torch.Tensor, valid_bq: torch.Tensor) -> torch.Tensor:
+        """Points that are not in the set (dense queries) in the set's normalised frame (0 where invalid)."""
+        if self.centre_b13 is None:
+            raise ValueError("this sampling plan has no frame origin (build it with build_plan)")
+        v_bq1 = valid_bq.bool().unsqueeze(-1).to(points_bq3.dtype)
+        return (points_bq3 - self.centre_b13) * v_bq1 / self.scale_b.view(-1, 1, 1)
+
+    def up1_query(self, query_bq3: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """level1 -> normalised query points k-NN interpolation (idx, w), as `up1` for the set's own."""
+        with torch.no_grad():
+            return knn_weights(self.pos1_bm3, self.valid1_bm, query_bq3, self.interp_k)
 
 
 def fps_sizes(n: int, cfg: BackboneConfig) -> tuple[int, int]:
@@ -196,7 +215,7 @@ def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneCo
     """FPS (or cached FPS indices), ball queries and k-NN interpolation maps, with no gradients."""
     with torch.no_grad():
         valid_bn = valid_bn.bool()
-        pos0, scale_b = normalize_positions(points_bn3.float(), valid_bn)
+        pos0, scale_b, centre_b13 = _normalize(points_bn3.float(), valid_bn)
         b, n, _ = pos0.shape
         if fps is None:
             fps = fps_indices(points_bn3, valid_bn, cfg)
@@ -213,7 +232,7 @@ def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneCo
         if out_cols is None:
             out_cols = torch.arange(n, device=pos0.device)
     return SamplingPlan(pos0, valid_bn, scale_b, idx1, pos1, valid1, nbr1, idx2, pos2, valid2, nbr2,
-                        up2_idx, up2_w, out_cols, cfg.interp_k)
+                        up2_idx, up2_w, out_cols, cfg.interp_k, centre_b13=centre_b13)
 
 
 # ----------------------------------------------------------------------------- modules
@@ -364,12 +383,7 @@ class PointNet2Seg(nn.Module):
         the last FP layer is the only per-point one, so that is all that changes. `up_at`: the
         plan's interpolation at `points_br` when the caller has it (`plan.up1_at(points_br)`)."""
         p = plan
-        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
-        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
-        g_bc = self.sa3(x2, p.pos2_bm3, p.valid2_bm)
-        # FP k=1 from the single global point is a broadcast
-        h2 = self.fp3(torch.cat([g_bc.unsqueeze(1).expand(-1, x2.shape[1], -1), x2], dim=-1))
-        h1 = self.fp2(torch.cat([interpolate(h2, p.up2_idx, p.up2_w), x1], dim=-1))
+        h1, g_bc = self._level1(x_bnc, p)
         if points_br is None:
             up_idx, up_w = p.up1()
             x0 = x_bnc[:, p.out_cols]
@@ -378,3 +392,21 @@ class PointNet2Seg(nn.Module):
             x0 = gather_points(x_bnc, points_br)
         h0 = self.fp1(torch.cat([interpolate(h1, up_idx, up_w), x0], dim=-1))
         return h0, g_bc
+
+    def _level1(self, x_bnc: torch.Tensor, p: SamplingPlan) -> tuple[torch.Tensor, torch.Tensor]:
+        """Set abstractions, then FP back to level 1: (level-1 features, global feature)."""
+        x1 = self.sa1(x_bnc, p.pos0_bn3, p.pos1_bm3, p.nbr1_bmk)
+        x2 = self.sa2(x1, p.pos1_bm3, p.pos2_bm3, p.nbr2_bmk)
+        g_bc = self.sa3(x2, p.pos2_bm3, p.valid2_bm)
+        # FP k=1 from the single global point is a broadcast
+        h2 = self.fp3(torch.cat([g_bc.unsqueeze(1).expand(-1, x2.shape[1], -1), x2], dim=-1))
+        return self.fp2(torch.cat([interpolate(h2, p.up2_idx, p.up2_w), x1], dim=-1)), g_bc
+
+    def forward_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, x_query_bqc: torch.Tensor,
+                   up_query: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+        """Per-point features at query points that are not in the set (B, q, out_dim): the set
+        gives the context (set abstractions and FP to level 1) and each query point is scored by
+        the last FP layer from its own input features and its level-1 neighbours, as a point of
+        the set would be. `up_query`: plan.up1_query of the normalised query positions."""
+        h1, _ = self._level1(x_bnc, plan)
+        return self.fp1(torch.cat([interpolate(h1, *up_query), x_query_bqc], dim=-1))

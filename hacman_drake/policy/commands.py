@@ -34,12 +34,27 @@ def add_parser(subparsers) -> None:
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="env config override, e.g. scene_objects=5 for a cluttered bin (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="run the checkpoint's weights at another observation, e.g. obs.num_object_points=400 "
-                        "for a denser critic map (the keys eval --set takes)")
+                   help="run the checkpoint's weights at another observation (the keys eval --set takes), e.g. "
+                        "obs.num_object_points=400; obs.dense_map=true|false scores every observed object point "
+                        "with the learner's subsample as context (on by default for a learner that subsamples)")
     p.set_defaults(func=run_command)
 
 
 TILT_PICTURE_DEG = 45.0
+
+
+def _wants_dense_map(policy, overrides: list[str]) -> bool:
+    """Whether `run` turns on obs.dense_map by itself: a HACMan checkpoint with per-point maps and
+    one primitive whose learner subsamples the env's object points, and no word from the user."""
+    from hacman_drake.learning.location_policy import HybridPolicy
+    from hacman_drake.perception.point_cloud import PerceptionConfig
+
+    if not isinstance(policy, HybridPolicy) or any(o.split("=")[0].strip() == "obs.dense_map" for o in overrides):
+        return False
+    cfg = policy.cfg
+    per_point = cfg.network.point_features == "segmentation" and cfg.network.actor_map
+    return (per_point and policy.layout.num_primitives == 1 and cfg.obs.goal_encoding == "flow"
+            and 0 < cfg.obs.num_object_points < PerceptionConfig().num_object_points)
 
 
 def _policy(args):
@@ -56,6 +71,12 @@ def _policy(args):
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
     policy = load_greedy_policy(path, device=args.device, observation=args.set)
+    if _wants_dense_map(policy, args.set):
+        args.set = [*args.set, "obs.dense_map=true"]
+        policy = load_greedy_policy(path, device=args.device, observation=args.set)
+        print(f"run: the learner sees {policy.obs_cfg.num_object_points} object points; its maps are shown at every "
+              "observed object point (obs.dense_map, the same success: learning/README.md); "
+              "--set obs.dense_map=false shows the learner's own")
     if getattr(policy, "observes_state", False) and args.goal_source != "ground_truth":
         from hacman_drake.config_checks import ConfigError
 

@@ -1,0 +1,91 @@
+"""obs.dense_map: the maps at every env object point, the learner's subsample as context."""
+
+import numpy as np
+import pytest
+import torch
+
+from hacman_drake.learning.agents import make_agent, make_policy
+from hacman_drake.learning.configs import apply_overrides, named_config
+from hacman_drake.learning.networks import ObsBatch
+from hacman_drake.learning.observations import to_learner_obs
+
+
+def _env_obs(rng: np.random.Generator, n_obj: int = 120, n_bg: int = 120, missing: int = 7) -> dict:
+    """An env observation as perception lays it out: object slots first, some left empty."""
+    n = n_obj + n_bg
+    points = np.concatenate([rng.normal(0.0, 0.03, (n_obj, 3)) + [0.5, 0.0, 0.05],
+                             rng.uniform(-0.2, 0.2, (n_bg, 3)) * [1, 1, 0] + [0.5, 0.0, 0.0]]).astype(np.float32)
+    flow = np.zeros((n, 3), np.float32)
+    flow[:n_obj] = rng.normal(0.0, 0.05, (n_obj, 3))
+    mask = np.zeros(n, np.float32)
+    mask[: n_obj - missing] = 1.0
+    valid = np.ones(n, np.float32)
+    valid[n_obj - missing: n_obj] = 0.0
+    return {"points": points, "flow": flow, "object_mask": mask, "valid": valid, "normals": np.zeros_like(points)}
+
+
+@pytest.mark.parametrize("name", ["cpu-small", "cpu"])
+def test_queries_at_the_sets_own_points_reproduce_its_maps(name):
+    cfg = apply_overrides(named_config(name), ["obs.num_object_points=48", "obs.num_background_points=48"])
+    torch.manual_seed(0)
+    agent = make_agent(cfg, "cpu", seed=0)
+    rng = np.random.default_rng(0)
+    lobs = [to_learner_obs(_env_obs(rng), cfg.obs, rng) for _ in range(3)]
+    batch = {k: np.stack([o[k] for o in lobs]) for k in ("points", "flow", "object_mask", "valid")}
+    obs_t = ObsBatch.from_arrays(batch, cfg.network, agent.device)
+    q_bn, m_bn3 = agent.point_values(obs_t)
+    own = torch.as_tensor(batch["valid"] * batch["object_mask"])
+    query = obs_t.queries(torch.as_tensor(batch["points"]), torch.as_tensor(batch["flow"]), own)
+    q_bq, m_bq3 = agent.point_values_at(obs_t, query)
+    sel = own > 0.5
+    torch.testing.assert_close(q_bq[sel], q_bn[sel], rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(m_bq3[sel], m_bn3[sel], rtol=1e-5, atol=1e-6)
+
+
+def test_dense_decision_scores_every_env_object_point_and_acts_on_one():
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"])
+    agent = make_agent(cfg, "cpu", seed=0)
+    policy = make_policy(agent, cfg, seed=3)
+    obs = _env_obs(np.random.default_rng(1))
+    decision = policy.decide(obs)
+    env_object = np.flatnonzero((obs["valid"] > 0.5) & (obs["object_mask"] > 0.5))
+    cmap = decision.critic_map
+    assert len(cmap.q_k) == len(env_object) == 113  # all of them, not the learner's 32
+    np.testing.assert_allclose(cmap.points_k3, obs["points"][env_object])
+    assert decision.action["point"] == env_object[cmap.chosen]
+    assert cmap.q_k[cmap.chosen] == cmap.q_k.max()  # greedy over the dense map
+    np.testing.assert_allclose(decision.action["motion"], np.clip(cmap.motion_k3[cmap.chosen], -1, 1))
+    # the subsample the networks saw is drawn as without the option, so evals pair episode by episode
+    plain = apply_overrides(cfg, ["obs.dense_map=false"])
+    a = to_learner_obs(obs, cfg.obs, np.random.default_rng(5))
+    b = to_learner_obs(obs, plain.obs, np.random.default_rng(5))
+    np.testing.assert_array_equal(a["index"], b["index"])
+
+
+def test_training_refuses_dense_map(tmp_path):
+    from hacman_drake.learning.train import RunOptions, Trainer
+
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"])
+    with pytest.raises(ValueError, match="dense_map is for acting"):
+        Trainer(cfg, RunOptions(variant="toy-planar", out_dir=tmp_path / "run"))
+
+
+def test_dense_map_needs_per_point_single_primitive_maps():
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true", "network.point_features=global_query"])
+    policy = make_policy(make_agent(cfg, "cpu", seed=0), cfg)
+    with pytest.raises(ValueError, match="per-point maps"):
+        policy.decide(_env_obs(np.random.default_rng(2)))
+
+
+def test_run_turns_dense_maps_on_only_for_a_subsampling_learner_without_a_word_from_the_user():
+    from hacman_drake.policy.commands import _wants_dense_map
+
+    def policy(name, *over):
+        cfg = apply_overrides(named_config(name), list(over))
+        return make_policy(make_agent(cfg, "cpu", seed=0), cfg)
+
+    small = policy("cpu-small")
+    assert _wants_dense_map(small, [])
+    assert not _wants_dense_map(small, ["obs.dense_map=false"])
+    assert not _wants_dense_map(policy("cpu"), [])  # sees all 400 object points already
+    assert not _wants_dense_map(policy("cpu-small", "network.point_features=global_query"), [])
