@@ -35,6 +35,7 @@ obs:
   num_background_points: 32
   goal_encoding: flow
   input: points
+  dense_map: false
 algo:
   gamma: 0.99
   tau: 0.005
@@ -42,6 +43,7 @@ algo:
   batch_size: 64
   critic_updates_per_step: 2.0
   policy_delay: 4
+  actor_warmup_updates: 0
   initial_steps: 0
   beta: 0.1
   epsilon: 0.1
@@ -61,11 +63,12 @@ train:
   total_steps: 200000
   num_workers: 2
   buffer_size: 100000
-  eval_every: 1000
+  eval_every: 2500
   eval_episodes: 20
   checkpoint_every: 1000
   log_every: 100
   save_buffer: true
+  refill_transitions: 5000
   torch_threads: 1
   overlap_collection: true
   compile: false
