@@ -10,7 +10,7 @@ import torch
 
 from hacman_drake.learning.configs import AlgoConfig, NetworkConfig, ObsConfig
 from hacman_drake.learning.hybrid_td3 import HybridTD3, location_weights
-from hacman_drake.learning.networks import ObsBatch
+from hacman_drake.learning.networks import ObsBatch, dense_map_supported
 from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
 from hacman_drake.policy.decision import CriticMap, Decision
 
@@ -82,19 +82,21 @@ class HybridPolicy:
         prims, width = layout.num_primitives, layout.motion_dim
         if prims > 1:  # choices are (point, primitive) pairs where the primitive's precondition holds
             cand = cand[:, :, None] & (batch["primitive_valid"] > 0.5)
+        dense = mode != "random" and "query_points" in batch  # obs.dense_map: choose among all env object points
         if mode == "random":
             q = np.zeros(cand.shape, np.float32)
             motion = rng.uniform(-1.0, 1.0, size=(*cand.shape, width)).astype(np.float32)
-            loc_mode = "uniform"
-        elif "query_points" in batch:  # obs.dense_map: choose among all the env's object points
-            return self._act_dense(batch, mode, rng)
+        elif dense:
+            q, motion = self._dense_values(batch)
+            cand = batch["query_valid"] > 0.5
         else:
             obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
             q_t, m_t = self.agent.point_values(obs_t)
             q, motion = q_t.cpu().numpy(), m_t.cpu().numpy()
+        if mode == "random" or self.algo.location_policy == "random":
+            loc_mode = "uniform"
+        else:
             loc_mode = "greedy" if mode == "greedy" else "explore"
-            if self.algo.location_policy == "random":
-                loc_mode = "uniform"
         choice = choose_points(q.reshape(b, -1), cand.reshape(b, -1), loc_mode, self.algo.beta, self.algo.epsilon, rng)
         pts, prim = (choice // prims, choice % prims) if prims > 1 else (choice, np.zeros(b, np.int64))
         rows = np.arange(b)
@@ -104,35 +106,29 @@ class HybridPolicy:
         m_b3 = np.clip(m_b3, -1.0, 1.0).astype(np.float32)
         if prims > 1:  # entries the chosen primitive does not read stay 0 (the critic sees them)
             m_b3 = m_b3 * np.stack([layout.used(k) for k in prim]).astype(np.float32)
-        actions = [{"point": int(obs_list[i]["index"][pts[i]]), "motion": m_b3[i]} for i in range(b)]
+        index_key = "query_index" if dense else "index"  # learner (or query) index -> env index
+        actions = [{"point": int(obs_list[i][index_key][pts[i]]), "motion": m_b3[i]} for i in range(b)]
         extra = {"learner_point": pts, "q": q[rows, pts, prim] if prims > 1 else q[rows, pts], "q_map": q,
                  "motion_map": motion}
+        if dense:  # learner_point and the maps index the queries
+            extra["dense"] = True
         if prims > 1:
             for i in range(b):
                 actions[i]["primitive"] = int(prim[i])
             extra["primitive"] = prim
         return actions, extra
 
-    def _act_dense(self, batch: dict[str, np.ndarray], mode: str, rng: np.random.Generator) -> tuple[list[dict], dict]:
-        """`act` with the maps evaluated at every env object point (the queries), the learner's
-        subsample as the networks' context; `learner_point` then indexes the queries."""
+    def _dense_values(self, batch: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Q (B, q) and motion (B, q, D) at every env object point (the queries), the learner's
+        subsample as the networks' context."""
+        if not dense_map_supported(self.agent.cfg):
+            raise ValueError("dense maps (obs.dense_map) need HACMan's per-point maps with one primitive "
+                             "and the flow goal encoding")
         dev = self.agent.device
         obs_t = ObsBatch.from_arrays(batch, self.net_cfg, dev, self.agent.cfg.obs.goal_encoding)
         query = obs_t.queries(*(torch.as_tensor(batch[k], device=dev) for k in ("query_points", "query_flow", "query_valid")))
         q_t, m_t = self.agent.point_values_at(obs_t, query)
-        q, motion = q_t.cpu().numpy(), m_t.cpu().numpy()
-        cand = batch["query_valid"] > 0.5
-        loc_mode = "greedy" if mode == "greedy" else "explore"
-        if self.algo.location_policy == "random":
-            loc_mode = "uniform"
-        pts = choose_points(q, cand, loc_mode, self.algo.beta, self.algo.epsilon, rng)
-        rows = np.arange(len(pts))
-        m_b3 = motion[rows, pts]
-        if mode == "explore" and self.algo.exploration_noise > 0:
-            m_b3 = m_b3 + rng.normal(0.0, self.algo.exploration_noise, size=m_b3.shape)
-        m_b3 = np.clip(m_b3, -1.0, 1.0).astype(np.float32)
-        actions = [{"point": int(batch["query_index"][i, pts[i]]), "motion": m_b3[i]} for i in rows]
-        return actions, {"learner_point": pts, "q": q[rows, pts], "q_map": q, "motion_map": motion, "dense": True}
+        return q_t.cpu().numpy(), m_t.cpu().numpy()
 
     def decide(self, obs: dict[str, np.ndarray]) -> Decision:
         """Greedy, as at evaluation: argmax of the critic map over valid object points, with the

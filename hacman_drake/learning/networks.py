@@ -9,7 +9,7 @@ import torch
 from torch import nn
 
 from hacman_drake.envs.spaces import ActionLayout
-from hacman_drake.learning.configs import NetworkConfig
+from hacman_drake.learning.configs import Config, NetworkConfig
 from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_plan, mlp
 
 # Per-point input features by goal encoding (xyz itself enters through the SA layers):
@@ -124,17 +124,17 @@ class ActorMap(nn.Module):
             a = self._out(g_bc).unsqueeze(1)
             return a.expand(-1, f_bnc.shape[1], *a.shape[2:])
 
-
     def forward_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, query: "QueryPoints") -> torch.Tensor:
         """Motion at query points outside the set (B, q, D): see `ObsBatch.queries`."""
-        _dense_supported(self)
         with autocast(x_bnc.device, self.precision):
             return self._out(self.backbone.forward_at(x_bnc, plan, query.x_bqc, query.up))
 
 
-def _dense_supported(net: nn.Module) -> None:
-    if net.query or net.num_primitives != 1 or not getattr(net, "per_point", True):
-        raise ValueError("dense maps (obs.dense_map) need HACMan's per-point maps with one primitive")
+def dense_map_supported(cfg: Config) -> bool:
+    """Whether the maps can be evaluated at query points (`obs.dense_map`): HACMan's per-point
+    segmentation maps, one primitive, the flow goal encoding."""
+    return (cfg.network.point_features == "segmentation" and cfg.network.actor_map
+            and cfg.action.layout.num_primitives == 1 and cfg.obs.goal_encoding == "flow")
 
 
 class CriticMap(nn.Module):
@@ -177,7 +177,6 @@ class CriticMap(nn.Module):
 
     def features_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, query: "QueryPoints") -> torch.Tensor:
         """Per-point features at query points outside the set (B, q, C): see `ObsBatch.queries`."""
-        _dense_supported(self)
         with autocast(x_bnc.device, self.precision):
             return self.backbone.forward_at(x_bnc, plan, query.x_bqc, query.up)
 
@@ -223,7 +222,6 @@ class QueryPoints:
 
     x_bqc: torch.Tensor  # per-point input features (object mask, scaled flow), as ObsBatch.x_bnc
     up: tuple[torch.Tensor, torch.Tensor]  # level1 -> query k-NN interpolation (idx, w)
-    valid_bq: torch.Tensor  # bool
 
 
 class ObsBatch:
@@ -274,13 +272,12 @@ class ObsBatch:
             self.x_bnc = torch.cat([mask_bn1, goal_label_bn.float().unsqueeze(-1) * v], -1)
 
     def queries(self, points_bq3: torch.Tensor, flow_bq3: torch.Tensor, valid_bq: torch.Tensor) -> QueryPoints:
-        """Object points outside the set, in the set's frame, for `forward_at` / `features_at`."""
-        if self.x_bnc.shape[-1] != GOAL_ENCODINGS["flow"]:
-            raise ValueError("dense maps (obs.dense_map) need the flow goal encoding")
+        """Object points outside the set, in the set's frame, for `forward_at` / `features_at`
+        (the flow goal encoding: `dense_map_supported`)."""
         valid_bq = valid_bq.bool()
         pos_bq3 = self.plan.normalize(points_bq3.float(), valid_bq)
         x_bqc = point_features(flow_bq3.float(), valid_bq.float(), valid_bq, self.plan.scale_b)
-        return QueryPoints(x_bqc, self.plan.up1_query(pos_bq3), valid_bq)
+        return QueryPoints(x_bqc, self.plan.up1_query(pos_bq3))
 
     def to_full(self, v_bc: torch.Tensor, fill: float = 0.0) -> torch.Tensor:
         """Scatter per-column values (B, C', ...) back to all N observed points."""

@@ -47,7 +47,7 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
     out["index"][:k] = keep
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
-    if getattr(cfg, "dense_map", False):  # every env object point, scored beside the subsample
+    if cfg.dense_map:  # every env object point, scored beside the subsample
         qi = np.flatnonzero(obj)
         out["query_points"] = np.zeros((len(valid), 3), np.float32)
         out["query_flow"] = np.zeros((len(valid), 3), np.float32)

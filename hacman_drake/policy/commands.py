@@ -47,14 +47,12 @@ def _wants_dense_map(policy, overrides: list[str]) -> bool:
     """Whether `run` turns on obs.dense_map by itself: a HACMan checkpoint with per-point maps and
     one primitive whose learner subsamples the env's object points, and no word from the user."""
     from hacman_drake.learning.location_policy import HybridPolicy
+    from hacman_drake.learning.networks import dense_map_supported
     from hacman_drake.perception.point_cloud import PerceptionConfig
 
     if not isinstance(policy, HybridPolicy) or any(o.split("=")[0].strip() == "obs.dense_map" for o in overrides):
         return False
-    cfg = policy.cfg
-    per_point = cfg.network.point_features == "segmentation" and cfg.network.actor_map
-    return (per_point and policy.layout.num_primitives == 1 and cfg.obs.goal_encoding == "flow"
-            and 0 < cfg.obs.num_object_points < PerceptionConfig().num_object_points)
+    return dense_map_supported(policy.cfg) and 0 < policy.cfg.obs.num_object_points < PerceptionConfig().num_object_points
 
 
 def _policy(args):
