@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from hacman_drake.learning.continuous_td3 import ContinuousTD3, GlobalObs, env_action_mode, state_dim
+from hacman_drake.learning.networks import check_dense_map
 from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
 from hacman_drake.policy.decision import Decision
 
@@ -28,6 +29,7 @@ class ContinuousPolicy:
         self.mode = env_action_mode(cfg)
         self.layout = cfg.action.layout  # the push's options its motion follows
         self._rng = np.random.default_rng(seed)
+        check_dense_map(cfg, cfg.obs.dense_map)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling (as HybridPolicy.reset): an episode's decisions depend on its seed alone."""

@@ -10,7 +10,7 @@ import torch
 
 from hacman_drake.learning.configs import AlgoConfig, NetworkConfig, ObsConfig
 from hacman_drake.learning.hybrid_td3 import HybridTD3, location_weights
-from hacman_drake.learning.networks import ObsBatch, dense_map_supported
+from hacman_drake.learning.networks import ObsBatch, check_dense_map
 from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
 from hacman_drake.policy.decision import CriticMap, Decision
 
@@ -49,6 +49,7 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
+        check_dense_map(agent.cfg, obs_cfg is not None and obs_cfg.dense_map)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not
@@ -121,9 +122,6 @@ class HybridPolicy:
     def _dense_values(self, batch: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Q (B, q) and motion (B, q, D) at every env object point (the queries), the learner's
         subsample as the networks' context."""
-        if not dense_map_supported(self.agent.cfg):
-            raise ValueError("dense maps (obs.dense_map) need HACMan's per-point maps with one primitive "
-                             "and the flow goal encoding")
         dev = self.agent.device
         obs_t = ObsBatch.from_arrays(batch, self.net_cfg, dev, self.agent.cfg.obs.goal_encoding)
         query = obs_t.queries(*(torch.as_tensor(batch[k], device=dev) for k in ("query_points", "query_flow", "query_valid")))

@@ -132,9 +132,21 @@ class ActorMap(nn.Module):
 
 def dense_map_supported(cfg: Config) -> bool:
     """Whether the maps can be evaluated at query points (`obs.dense_map`): HACMan's per-point
-    segmentation maps, one primitive, the flow goal encoding."""
-    return (cfg.network.point_features == "segmentation" and cfg.network.actor_map
-            and cfg.action.layout.num_primitives == 1 and cfg.obs.goal_encoding == "flow")
+    segmentation maps (point contact, not a continuous baseline), one primitive, the flow goal encoding."""
+    return (cfg.algo.contact_mode == "point" and cfg.network.point_features == "segmentation"
+            and cfg.network.actor_map and cfg.action.layout.num_primitives == 1 and cfg.obs.goal_encoding == "flow")
+
+
+def check_dense_map(cfg: Config, wanted: bool) -> None:
+    """Refuse `obs.dense_map` (wanted) where the networks of `cfg` have no per-point map to score,
+    when the policy is built: ignoring it would show a user the plain maps (or a baseline's one
+    action) as dense ones."""
+    if wanted and not dense_map_supported(cfg):
+        raise ValueError(f"obs.dense_map=true needs HACMan's per-point maps with one primitive and the flow goal "
+                         f"encoding; config {cfg.name!r} (contact_mode={cfg.algo.contact_mode}, point_features="
+                         f"{cfg.network.point_features}, actor_map={cfg.network.actor_map}, primitives="
+                         f"{cfg.action.layout.num_primitives}, goal_encoding={cfg.obs.goal_encoding}) has none to "
+                         f"score: drop the override")
 
 
 class CriticMap(nn.Module):

@@ -43,19 +43,20 @@ def add_parser(subparsers) -> None:
 TILT_PICTURE_DEG = 45.0
 
 
-def _wants_dense_map(policy, overrides: list[str]) -> bool:
-    """Whether `run` turns on obs.dense_map by itself: a HACMan checkpoint with per-point maps and
-    one primitive whose learner subsamples the env's object points, and no word from the user."""
-    from hacman_drake.learning.location_policy import HybridPolicy
+def _wants_dense_map(cfg, overrides: list[str]) -> bool:
+    """Whether `run` turns on obs.dense_map by itself for a checkpoint of config `cfg`: HACMan with
+    per-point maps and one primitive, a learner that subsamples the env's object points, and no
+    word from the user."""
     from hacman_drake.learning.networks import dense_map_supported
     from hacman_drake.perception.point_cloud import PerceptionConfig
 
-    if not isinstance(policy, HybridPolicy) or any(o.split("=")[0].strip() == "obs.dense_map" for o in overrides):
+    if any(o.split("=")[0].strip() == "obs.dense_map" for o in overrides):
         return False
-    return dense_map_supported(policy.cfg) and 0 < policy.cfg.obs.num_object_points < PerceptionConfig().num_object_points
+    return dense_map_supported(cfg) and 0 < cfg.obs.num_object_points < PerceptionConfig().num_object_points
 
 
 def _policy(args):
+    from hacman_drake.learning.checkpoint import load_checkpoint_config
     from hacman_drake.policy.checkpoint_policy import find_default_checkpoint, load_greedy_policy
     from hacman_drake.policy.scripted import ScriptedPolicy
 
@@ -68,10 +69,12 @@ def _policy(args):
         raise SystemExit("hacman-drake run: no --checkpoint given and no shipped checkpoint under models/checkpoints/")
     if not Path(path).exists():
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
-    policy = load_greedy_policy(path, device=args.device, observation=args.set)
-    if _wants_dense_map(policy, args.set):
+    _, cfg, _ = load_checkpoint_config(path)  # the config alone decides on dense maps: the weights load once
+    dense = _wants_dense_map(cfg, args.set)
+    if dense:
         args.set = [*args.set, "obs.dense_map=true"]
-        policy = load_greedy_policy(path, device=args.device, observation=args.set)
+    policy = load_greedy_policy(path, device=args.device, observation=args.set)
+    if dense:
         print(f"run: the learner sees {policy.obs_cfg.num_object_points} object points; its maps are shown at every "
               "observed object point (obs.dense_map, the same success: learning/README.md); "
               "--set obs.dense_map=false shows the learner's own")

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from hacman_drake.learning.agents import make_agent, make_policy
-from hacman_drake.learning.configs import apply_overrides, named_config
+from hacman_drake.learning.configs import ABLATIONS, apply_overrides, named_config
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning.observations import to_learner_obs
 
@@ -70,22 +70,28 @@ def test_training_refuses_dense_map(tmp_path):
         Trainer(cfg, RunOptions(variant="toy-planar", out_dir=tmp_path / "run"))
 
 
-def test_dense_map_needs_per_point_single_primitive_maps():
-    cfg = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true", "network.point_features=global_query"])
-    policy = make_policy(make_agent(cfg, "cpu", seed=0), cfg)
+@pytest.mark.parametrize("method", [["network.point_features=global_query"], ABLATIONS["regress-location"],
+                                    ABLATIONS["no-location"]], ids=["global-query", "regress-location", "no-location"])
+def test_dense_map_is_refused_where_no_per_point_map_exists(method):
+    """A continuous baseline has one action, global_query no per-point features: the option is an
+    error when the policy is built, not a silent no-op."""
+    cfg = apply_overrides(named_config("cpu-small"), [*method, "obs.dense_map=true"])
+    agent = make_agent(cfg, "cpu", seed=0)
     with pytest.raises(ValueError, match="per-point maps"):
-        policy.decide(_env_obs(np.random.default_rng(2)))
+        make_policy(agent, cfg)
+    plain = apply_overrides(cfg, ["obs.dense_map=false"])
+    make_policy(make_agent(plain, "cpu", seed=0), plain)  # the same method without it builds
 
 
 def test_run_turns_dense_maps_on_only_for_a_subsampling_learner_without_a_word_from_the_user():
     from hacman_drake.policy.commands import _wants_dense_map
 
-    def policy(name, *over):
-        cfg = apply_overrides(named_config(name), list(over))
-        return make_policy(make_agent(cfg, "cpu", seed=0), cfg)
+    def config(name, *over):
+        return apply_overrides(named_config(name), list(over))
 
-    small = policy("cpu-small")
+    small = config("cpu-small")
     assert _wants_dense_map(small, [])
     assert not _wants_dense_map(small, ["obs.dense_map=false"])
-    assert not _wants_dense_map(policy("cpu"), [])  # sees all 400 object points already
-    assert not _wants_dense_map(policy("cpu-small", "network.point_features=global_query"), [])
+    assert not _wants_dense_map(config("cpu"), [])  # sees all 400 object points already
+    assert not _wants_dense_map(config("cpu-small", "network.point_features=global_query"), [])
+    assert not _wants_dense_map(config("cpu-small", *ABLATIONS["regress-location"]), [])  # one action, no map
