@@ -229,6 +229,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from hacman_drake.envs import VARIANTS, variant_object_set
     from hacman_drake.learning.checkpoint import CheckpointError, load_policy, resolve
     from hacman_drake.learning.collect import make_collector
+    from hacman_drake.learning.runtime import machine_summary
     from hacman_drake.learning.evaluate import (add_subset_row, add_turn_over_rows, format_table, run_episodes,
                                                 success_within_steps, summarize, write_report)
     from hacman_drake.learning.agents import env_options, make_policy
@@ -293,7 +294,8 @@ def run_eval(args: argparse.Namespace) -> int:
     summary.update({"checkpoint": str(folder), "variant": variant, "split": object_set, "max_steps": max_steps,
                     "env_overrides": overrides, "trained_steps": meta.get("step"),
                     # what makes two evals the same episodes (`compare` checks it), and the observation
-                    "seed": args.seed, "workers": collector.num_envs, "observation_overrides": args.set})
+                    "seed": args.seed, "workers": collector.num_envs, "observation_overrides": args.set,
+                    "machine": machine_summary()})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))
@@ -334,4 +336,8 @@ def run_compare(args: argparse.Namespace) -> int:
     print(f"A {da}: {ka}/{n} = {ka / n:.3f}\nB {db}: {kb}/{n} = {kb / n:.3f}")
     print(f"same {n} episodes: both succeed {c['both']}, A only {c['a_only']}, B only {c['b_only']}, "
           f"neither {c['neither']}; exact McNemar p = {c['mcnemar_p']:.3g}")
+    ma, mb = (s.get("machine", {}).get("cpu") for s in (sa, sb))
+    if ma and mb and ma != mb:  # the same episodes, but float results may differ a little across CPUs
+        print(f"note: the evals ran on different CPUs ({ma!r} vs {mb!r}); a policy evaluated twice can "
+              "differ in a few episodes across machines (learning/README.md, Repeatability)")
     return 0

@@ -116,6 +116,11 @@ class AlgoConfig:
     # HACMan. The baselines with the actor at 0.25 per env step keep the paper's 0.5 target rate.
     target_update_every: int = 0
     grad_clip: float = 0.0  # 0 = off (paper has none); grad norms are logged either way
+    # Weight of an L2 penalty on the actor's pre-tanh outputs over candidate points (hybrid_td3.
+    # with_preact_penalty). Not in the paper (0). It keeps the actor map off tanh's flat tails, where
+    # it has no gradient: without it the all-6d run from scratch saturated every motion within ~250
+    # actor steps and its actor stopped learning (models/checkpoints/all-6d/RESULTS.md).
+    actor_preact_l2: float = 0.0
 
     @property
     def target_clamp(self) -> tuple[float, float]:
@@ -431,7 +436,7 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
-                         "train.refill_transitions", "action", "obs.dense_map"})
+                         "train.refill_transitions", "action", "obs.dense_map", "algo.actor_preact_l2"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

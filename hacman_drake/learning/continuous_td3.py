@@ -19,7 +19,7 @@ from torch import nn
 
 from hacman_drake.envs.action_modes import state_dim as env_state_dim
 from hacman_drake.learning.configs import Config
-from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3
+from hacman_drake.learning.hybrid_td3 import Batch, HybridTD3, with_preact_penalty
 from hacman_drake.learning.networks import IN_FEATURES, ObsBatch, autocast
 from hacman_drake.learning.pointnet2 import PointNet2Cls, mlp
 
@@ -82,10 +82,12 @@ class GlobalActor(nn.Module):
         self.head = mlp([self.encoder.out_dim] + cfg.network.actor_mlp + [act_dim], last_act=False)
         self.precision = cfg.network.precision
 
-    def forward(self, obs: GlobalObs) -> torch.Tensor:
+    def forward(self, obs: GlobalObs, preact: bool = False):
+        """Actions (B, A); with `preact`, (actions, pre-tanh outputs) for the actor's update."""
         device = obs.state_bs.device if obs.points is None else obs.points.x_bnc.device
         with autocast(device, self.precision):
-            return torch.tanh(self.head(self.encoder(obs)).float())
+            z = self.head(self.encoder(obs)).float()
+            return (torch.tanh(z), z) if preact else torch.tanh(z)
 
 
 class GlobalCritic(nn.Module):
@@ -142,10 +144,12 @@ class ContinuousTD3(HybridTD3):
     def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         return self.critic.q(self.critic.features(batch.obs), batch.motion_b3)
 
-    def _actor_loss(self, obs: GlobalObs) -> torch.Tensor:
+    def _actor_loss(self, obs: GlobalObs) -> tuple[torch.Tensor, dict[str, float]]:
         with torch.no_grad():  # the critic's feature does not depend on the actor
             g_bd = self.critic.features(obs)
-        return -self.critic.q1_only(g_bd, self.actor(obs)).mean()
+        a_ba, z_ba = self.actor(obs, preact=True)
+        loss = -self.critic.q1_only(g_bd, a_ba).mean()
+        return with_preact_penalty(loss, z_ba, None, self.cfg.algo.actor_preact_l2)
 
 
 def to_batch(s: dict, cfg: Config, device: torch.device) -> Batch:

@@ -49,6 +49,30 @@ def hybrid_actor_loss(q1_bn: torch.Tensor, candidates_bn: torch.Tensor, beta: fl
     return -(w_bn * q1_bn.masked_fill(~candidates_bn, 0.0)).sum(-1).mean()
 
 
+SATURATED_PREACT = 5.0  # |z| past which tanh'(z) < 2e-4
+
+
+def with_preact_penalty(loss: torch.Tensor, z: torch.Tensor, mask: torch.Tensor | None,
+                        weight: float) -> tuple[torch.Tensor, dict[str, float]]:
+    """The actor loss plus `weight` * mean z^2 over the (masked) pre-tanh outputs z, and the share of
+    outputs past +-SATURATED_PREACT, where tanh' < 2e-4 leaves them no gradient (`actor_saturation`).
+
+    A tanh output pushed far past its bound has no gradient left (tanh'(15) ~ 4e-13): the all-6d run
+    from scratch put every motion of every point at one corner within ~250 actor steps and never moved
+    again (actor grad norm ~1e-10, models/checkpoints/all-6d/RESULTS.md). The penalty's pull, 2 * weight * z,
+    beats the vanished Q gradient there and is small near z = 0, where Q's gradient passes."""
+    sat = z.detach().abs() > SATURATED_PREACT
+    if mask is not None:
+        m = mask.to(z.dtype).reshape(*mask.shape, *(1,) * (z.dim() - mask.dim())).expand_as(z)
+        share = float((sat.to(z.dtype) * m).sum() / m.sum().clamp_min(1.0))
+        sq = (z.pow(2) * m).sum() / m.sum().clamp_min(1.0)
+    else:
+        share, sq = float(sat.float().mean()), z.pow(2).mean()
+    if weight > 0:
+        loss = loss + weight * sq
+    return loss, {"actor_saturation": share}
+
+
 @dataclass
 class Batch:
     obs: ObsBatch
@@ -150,8 +174,11 @@ class HybridTD3:
         a = self.cfg.algo
         with torch.no_grad():  # critic features do not depend on the actor
             f_bnc = self.critic.features(obs.x_bnc, obs.plan)
-        q1_bn, cand = self._flat(self.critic.q1_only(f_bnc, self.actor(obs.x_bnc, obs.plan)), obs)
-        return hybrid_actor_loss(q1_bn, cand, a.beta, a.location_policy)
+        m_bnd, z_bnd = self.actor(obs.x_bnc, obs.plan, preact=True)
+        q1_bn, cand = self._flat(self.critic.q1_only(f_bnc, m_bnd), obs)
+        loss = hybrid_actor_loss(q1_bn, cand, a.beta, a.location_policy)
+        # over the object points the policy chooses among (valid, on the object)
+        return with_preact_penalty(loss, z_bnd, obs.candidates_bc, a.actor_preact_l2)
 
     def update(self, batch: Batch) -> dict[str, float]:
         a = self.cfg.algo
@@ -171,11 +198,11 @@ class HybridTD3:
         return out
 
     def _actor_step(self, obs) -> dict[str, float]:
-        loss = self._actor_loss(obs)
+        loss, stats = self._actor_loss(obs)
         gn = self._optimise(self.actor_opt, self.actor, loss)
         self.critic.zero_grad(set_to_none=True)  # the actor pass left grads on the Q head
         self.actor_updates += 1
-        return {"actor_loss": float(loss.detach()), "actor_grad_norm": gn}
+        return {"actor_loss": float(loss.detach()), "actor_grad_norm": gn, **stats}
 
     def _optimise(self, opt: torch.optim.Optimizer, net: torch.nn.Module, loss: torch.Tensor) -> float:
         """One optimiser step on `loss`; returns the gradient norm before any clipping."""

@@ -108,21 +108,28 @@ class ActorMap(nn.Module):
             self.register_buffer("used_pd", _used_pd(layout), persistent=False)
         self.precision = cfg.precision
 
-    def _out(self, h: torch.Tensor) -> torch.Tensor:
+    def _preact(self, h: torch.Tensor) -> torch.Tensor:
+        """The heads' outputs before tanh, (..., D) or (..., P, D) with unread entries at 0."""
         if self.num_primitives == 1:
-            return torch.tanh(self.head(h).float())
-        a = torch.stack([torch.tanh(head(h).float()) for head in self.heads], dim=-2)
-        return a * self.used_pd
+            return self.head(h).float()
+        return torch.stack([head(h).float() for head in self.heads], dim=-2) * self.used_pd
 
-    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan) -> torch.Tensor:
+    def _out(self, h: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self._preact(h))  # tanh(0) = 0 keeps the unread entries at 0
+
+    def forward(self, x_bnc: torch.Tensor, plan: SamplingPlan, preact: bool = False):
+        """Motions (B, N, D); with `preact`, (motions, pre-tanh outputs) for the actor's update."""
         if not self.query:
             plan.up1()  # the lazy k-NN map, built here and not inside the (compiled) backbone
         with autocast(x_bnc.device, self.precision):
             f_bnc, g_bc = (self.backbone.query_features if self.query else self.backbone)(x_bnc, plan)
             if self.per_point:
-                return self._out(f_bnc)
-            a = self._out(g_bc).unsqueeze(1)
-            return a.expand(-1, f_bnc.shape[1], *a.shape[2:])
+                z = self._preact(f_bnc)
+            else:
+                z = self._preact(g_bc).unsqueeze(1)
+                z = z.expand(-1, f_bnc.shape[1], *z.shape[2:])
+            a = torch.tanh(z)
+            return (a, z) if preact else a
 
     def forward_at(self, x_bnc: torch.Tensor, plan: SamplingPlan, query: "QueryPoints") -> torch.Tensor:
         """Motion at query points outside the set (B, q, D): see `ObsBatch.queries`."""

@@ -1,4 +1,4 @@
-"""Process settings for the learner: glibc malloc tunables.
+"""Process settings for the learner: glibc malloc tunables, and the machine an eval records.
 
 Every update allocates and frees tensors of tens to hundreds of MB. glibc serves those with
 mmap and returns them on free, so each update paid the kernel for fresh zeroed pages again:
@@ -33,3 +33,21 @@ def tune_allocator() -> bool:
         return False
     _done = ok
     return ok
+
+
+def machine_summary() -> dict:
+    """What an eval ran on: its final distances repeat bit for bit on one machine, and may differ
+    in a few episodes on another (the learning README, Repeatability), so results.json says which."""
+    import platform
+
+    import torch
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": __import__("os").cpu_count(), "torch": torch.__version__,
+            "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(), "torch_threads": torch.get_num_threads(),
+            "cuda": torch.cuda.get_device_name() if torch.cuda.is_available() else None}

@@ -45,7 +45,11 @@ from hacman_drake.learning.runtime import tune_allocator
 CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_success", "train_return",
               "train_final_distance", "eval_success", "eval_final_distance", "q_mean", "target_mean",
               "critic_loss", "actor_loss", "critic_grad_norm", "actor_grad_norm", "env_errors",
-              "t_env", "t_act", "t_update", "t_eval", "updates_per_s", "learner_wait_frac", "env_wait_frac"]
+              "t_env", "t_act", "t_update", "t_eval", "updates_per_s", "learner_wait_frac", "env_wait_frac",
+              "actor_saturation"]
+
+
+SATURATED_ACTOR = 0.9  # share of the actor's pre-tanh outputs past +-5 above which train warns (once)
 
 
 @dataclass
@@ -461,11 +465,24 @@ class Trainer:
         row = self._row(self.acc, self.timers, sps, self.updates_since_log, wall=now - self.last_log_t)
         self.last_log_t, self.last_log_step, self.acc, self.updates_since_log = now, self.env_steps, {}, 0
         self.timers = {k: 0.0 for k in self.timers}
+        self._warn_if_saturated(row, bar)
         if bar is not None:
             bar.set_postfix(sps=f"{sps:.1f}", ups=f"{row.get('updates_per_s', 0.0):.1f}",
                             wait=f"L{row.get('learner_wait_frac', 0.0):.2f}/E{row.get('env_wait_frac', 0.0):.2f}",
                             succ=f"{row['train_success']:.2f}", q=row["q_mean"])
         return row
+
+    def _warn_if_saturated(self, row: dict, bar=None) -> None:
+        """Once per run: an actor whose motions all sit on tanh's tails no longer learns (its
+        gradient is ~0); say so and name the option that keeps it off them."""
+        sat = row.get("actor_saturation")
+        if getattr(self, "_warned_saturated", False) or sat == "" or sat is None or sat < SATURATED_ACTOR:
+            return
+        self._warned_saturated = True
+        msg = (f"warning: {sat:.0%} of the actor's motions sit on tanh's flat tails (|pre-tanh| > 5) at step {self.env_steps} "
+               f"(actor grad norm {row.get('actor_grad_norm')}): the actor map has stopped learning; "
+               f"--set algo.actor_preact_l2=0.01 keeps it off tanh's tails (now {self.cfg.algo.actor_preact_l2})")
+        (bar.write if bar is not None else print)(msg)
 
     def evaluate_step(self, row: dict | None) -> dict | None:
         """Greedy evaluation every eval_every env steps once past the random phase; adds its columns."""
@@ -516,7 +533,8 @@ class Trainer:
                "eval_success": "", "eval_final_distance": "",
                "q_mean": mean("q_mean"), "target_mean": mean("target_mean"), "critic_loss": mean("critic_loss"),
                "actor_loss": mean("actor_loss"), "critic_grad_norm": mean("critic_grad_norm"),
-               "actor_grad_norm": mean("actor_grad_norm"), "env_errors": self.env_errors}
+               "actor_grad_norm": mean("actor_grad_norm"), "env_errors": self.env_errors,
+               "actor_saturation": mean("actor_saturation")}
         if timers:
             row.update({k: round(v, 3) for k, v in timers.items() if k != "env_busy"})
             # rates and waits over this window's wall time less its evaluations

@@ -2,6 +2,8 @@
 
 import math
 
+import pytest
+
 import torch
 
 from hacman_drake.learning.hybrid_td3 import hybrid_actor_loss, hybrid_target, location_weights
@@ -89,3 +91,21 @@ def test_agent_clamps_targets_in_env_reward_units(tiny_cfg):
             assert (y_b < -40.0).all()  # -50 + gamma Q' of a fresh critic: past the old -20
         else:
             assert torch.allclose(y_b, torch.full_like(y_b, -20.0))
+
+
+def test_preact_penalty_gives_a_saturated_actor_back_its_gradient():
+    """tanh at z = 15 passes no gradient from Q; the penalty pulls z back towards the live range,
+    only over candidate points, and the saturation share counts |z| > 5 there."""
+    from hacman_drake.learning.hybrid_td3 import with_preact_penalty
+
+    z = torch.tensor([[[15.0, -15.0, 0.5], [20.0, 1.0, -1.0]]], requires_grad=True)  # (B=1, C=2, D=3)
+    q_loss = -torch.tanh(z).sum()
+    mask = torch.tensor([[True, False]])
+    plain, stats0 = with_preact_penalty(q_loss, z, mask, 0.0)
+    (g_plain,) = torch.autograd.grad(plain, z, retain_graph=True)
+    assert g_plain[0, 0, :2].abs().max() < 1e-9  # the flat tails: nothing to learn from
+    assert stats0["actor_saturation"] == pytest.approx(2 / 3)  # point 1 is not a candidate
+    pen, _ = with_preact_penalty(q_loss, z, mask, 0.01)
+    (g_pen,) = torch.autograd.grad(pen, z)
+    assert g_pen[0, 0, 0] > 0.05 and g_pen[0, 0, 1] < -0.05  # descent moves both back towards 0
+    assert torch.equal(g_pen[0, 1], g_plain[0, 1])  # the non-candidate point is left alone

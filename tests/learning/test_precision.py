@@ -45,7 +45,7 @@ def test_paper_networks_in_bf16_match_fp32():
         (F.mse_loss(q1, y_b) + F.mse_loss(q2, y_b)).backward()
         critic_grad = _flat_grad(agent.critic)
         agent.critic.zero_grad(set_to_none=True)
-        agent._actor_loss(batch.obs).backward()
+        agent._actor_loss(batch.obs)[0].backward()
         out[name] = (torch.cat([q1, q2]).detach(), critic_grad, _flat_grad(agent.actor))
 
     (q_b, gc_b, ga_b), (q_f, gc_f, ga_f) = out["bf16"], out["fp32"]
