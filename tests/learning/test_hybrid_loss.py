@@ -109,3 +109,20 @@ def test_preact_penalty_gives_a_saturated_actor_back_its_gradient():
     (g_pen,) = torch.autograd.grad(pen, z)
     assert g_pen[0, 0, 0] > 0.05 and g_pen[0, 0, 1] < -0.05  # descent moves both back towards 0
     assert torch.equal(g_pen[0, 1], g_plain[0, 1])  # the non-candidate point is left alone
+
+
+def test_train_warns_once_when_the_actor_map_is_saturated(capsys):
+    from types import SimpleNamespace
+
+    from hacman_drake.learning.train import Trainer
+
+    run = SimpleNamespace(env_steps=1600, cfg=SimpleNamespace(algo=SimpleNamespace(actor_preact_l2=0.0)))
+    Trainer._warn_if_saturated(run, {"actor_saturation": 0.2, "actor_grad_norm": 0.03})
+    assert capsys.readouterr().out == ""
+    Trainer._warn_if_saturated(run, {"actor_saturation": 1.0, "actor_grad_norm": 2e-10})
+    out = capsys.readouterr().out
+    assert "stopped learning" in out and "algo.actor_preact_l2" in out
+    Trainer._warn_if_saturated(run, {"actor_saturation": 1.0, "actor_grad_norm": 2e-10})
+    assert capsys.readouterr().out == ""  # once per run
+    Trainer._warn_if_saturated(SimpleNamespace(env_steps=100, cfg=run.cfg), {"actor_saturation": ""})  # no actor step yet
+    assert capsys.readouterr().out == ""
