@@ -37,7 +37,8 @@ def test_shipped_checkpoints_have_versioned_plain_configs():
             assert "format_version: 1" in text and "!!python" not in text
 
 
-RUNS_6D = ["single-6d-fixed-init", "single-6d", "single-6d/from-scratch", "single-planar-cpu", "single-6d-cpu", "all-6d"]
+RUNS_6D = ["single-6d-fixed-init", "single-6d", "single-6d/from-scratch", "single-planar-cpu", "single-6d-cpu", "all-6d",
+           "all-6d/from-scratch"]
 
 
 @pytest.mark.slow
