@@ -61,15 +61,12 @@ def with_preact_penalty(loss: torch.Tensor, z: torch.Tensor, mask: torch.Tensor 
     from scratch put every motion of every point at one corner within ~250 actor steps and never moved
     again (actor grad norm ~1e-10, models/checkpoints/all-6d/RESULTS.md). The penalty's pull, 2 * weight * z,
     beats the vanished Q gradient there and is small near z = 0, where Q's gradient passes."""
-    sat = z.detach().abs() > SATURATED_PREACT
-    if mask is not None:
-        m = mask.to(z.dtype).reshape(*mask.shape, *(1,) * (z.dim() - mask.dim())).expand_as(z)
-        share = float((sat.to(z.dtype) * m).sum() / m.sum().clamp_min(1.0))
-        sq = (z.pow(2) * m).sum() / m.sum().clamp_min(1.0)
-    else:
-        share, sq = float(sat.float().mean()), z.pow(2).mean()
+    m = (torch.ones_like(z) if mask is None
+         else mask.to(z.dtype).reshape(*mask.shape, *(1,) * (z.dim() - mask.dim())).expand_as(z))
+    n = m.sum().clamp_min(1.0)
+    share = float(((z.detach().abs() > SATURATED_PREACT).to(z.dtype) * m).sum() / n)
     if weight > 0:
-        loss = loss + weight * sq
+        loss = loss + weight * (z.pow(2) * m).sum() / n
     return loss, {"actor_saturation": share}
 
 

@@ -38,6 +38,7 @@ def tune_allocator() -> bool:
 def machine_summary() -> dict:
     """What an eval ran on: its final distances repeat bit for bit on one machine, and may differ
     in a few episodes on another (the learning README, Repeatability), so results.json says which."""
+    import os
     import platform
 
     import torch
@@ -48,6 +49,6 @@ def machine_summary() -> dict:
             cpu = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), cpu)
     except OSError:
         pass
-    return {"cpu": cpu, "cores": __import__("os").cpu_count(), "torch": torch.__version__,
+    return {"cpu": cpu, "cores": os.cpu_count(), "torch": torch.__version__,
             "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(), "torch_threads": torch.get_num_threads(),
             "cuda": torch.cuda.get_device_name() if torch.cuda.is_available() else None}

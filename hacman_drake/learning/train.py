@@ -35,7 +35,7 @@ from hacman_drake.learning.collect import Collector, make_collector
 from hacman_drake.learning.configs import (OBSERVATION_KEYS, RUNTIME_KEYS, Config, changed_values, same_learning,
                                            save_config, sync_action)
 from hacman_drake.learning.evaluate import run_episodes, summarize
-from hacman_drake.learning.hybrid_td3 import Batch
+from hacman_drake.learning.hybrid_td3 import SATURATED_PREACT, Batch
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.observations import to_learner_obs
@@ -49,7 +49,7 @@ CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_suc
               "actor_saturation"]
 
 
-SATURATED_ACTOR = 0.9  # share of the actor's pre-tanh outputs past +-5 above which train warns (once)
+SATURATED_ACTOR = 0.9  # share of the actor's pre-tanh outputs past +-SATURATED_PREACT above which train warns (once)
 
 
 @dataclass
@@ -208,6 +208,7 @@ class Trainer:
         self.env_steps = self.episodes = self.env_errors = 0
         self.update_credit = 0.0
         self.refill_target = 0  # buffer size the updates wait for (a buffer-less resume or init)
+        self._warned_saturated = False  # the saturated-actor warning comes once per run
         self.best = (-1.0, float("inf"))
         self.recent: list[dict] = []
         self.last_eval = self.last_ckpt = 0
@@ -476,10 +477,11 @@ class Trainer:
         """Once per run: an actor whose motions all sit on tanh's tails no longer learns (its
         gradient is ~0); say so and name the option that keeps it off them."""
         sat = row.get("actor_saturation")
-        if getattr(self, "_warned_saturated", False) or sat == "" or sat is None or sat < SATURATED_ACTOR:
+        if self._warned_saturated or sat == "" or sat is None or sat < SATURATED_ACTOR:
             return
         self._warned_saturated = True
-        msg = (f"warning: {sat:.0%} of the actor's motions sit on tanh's flat tails (|pre-tanh| > 5) at step {self.env_steps} "
+        msg = (f"warning: {sat:.0%} of the actor's motions sit on tanh's flat tails (|pre-tanh| > "
+               f"{SATURATED_PREACT:g}) at step {self.env_steps} "
                f"(actor grad norm {row.get('actor_grad_norm')}): the actor map has stopped learning; "
                f"--set algo.actor_preact_l2=0.01 keeps it off tanh's tails (now {self.cfg.algo.actor_preact_l2})")
         (bar.write if bar is not None else print)(msg)

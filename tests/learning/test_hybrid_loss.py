@@ -116,7 +116,8 @@ def test_train_warns_once_when_the_actor_map_is_saturated(capsys):
 
     from hacman_drake.learning.train import Trainer
 
-    run = SimpleNamespace(env_steps=1600, cfg=SimpleNamespace(algo=SimpleNamespace(actor_preact_l2=0.0)))
+    run = SimpleNamespace(env_steps=1600, cfg=SimpleNamespace(algo=SimpleNamespace(actor_preact_l2=0.0)),
+                          _warned_saturated=False)
     Trainer._warn_if_saturated(run, {"actor_saturation": 0.2, "actor_grad_norm": 0.03})
     assert capsys.readouterr().out == ""
     Trainer._warn_if_saturated(run, {"actor_saturation": 1.0, "actor_grad_norm": 2e-10})
@@ -124,5 +125,6 @@ def test_train_warns_once_when_the_actor_map_is_saturated(capsys):
     assert "stopped learning" in out and "algo.actor_preact_l2" in out
     Trainer._warn_if_saturated(run, {"actor_saturation": 1.0, "actor_grad_norm": 2e-10})
     assert capsys.readouterr().out == ""  # once per run
-    Trainer._warn_if_saturated(SimpleNamespace(env_steps=100, cfg=run.cfg), {"actor_saturation": ""})  # no actor step yet
+    Trainer._warn_if_saturated(SimpleNamespace(env_steps=100, cfg=run.cfg, _warned_saturated=False),
+                               {"actor_saturation": ""})  # no actor step yet
     assert capsys.readouterr().out == ""
