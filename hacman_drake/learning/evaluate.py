@@ -20,11 +20,14 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     """Run exactly `episodes` episodes, split evenly over the collector's envs (no short-episode bias).
 
     Env i runs its own fixed stream of episodes (its seed, then reset after reset) from its start,
-    whatever the collector ran before, and subsamples its points with a generator of its own, so
-    its k-th episode is the same start, goal and draws whatever the policy does and however the
-    envs interleave. Each record names it (`env`, `episode`) and the records come back in that
-    order: two evals with the same seed and number of envs can be compared episode by episode
-    (`paired_comparison`), and so can the trainer's evals at two steps (one collector, reseeded).
+    whatever the collector ran before, so its k-th episode has the same start and goal whatever the
+    policy does and however the envs interleave. Each record names it (`env`, `episode`) and the
+    records come back in that order: two evals with the same seed and number of envs can be
+    compared episode by episode (`paired_comparison`), and so can the trainer's evals at two steps
+    (one collector, reseeded). The learner's point subsample comes from a generator of env i's own
+    that advances every step, so its draws in episode k depend on the lengths of episodes 0..k-1:
+    they match between two evals only while those lengths do (not, e.g., between `--max-steps 10`
+    and 30; models/checkpoints/all-6d/RESULTS.md).
     """
     n = collector.num_envs
     quota = [episodes // n + (i < episodes % n) for i in range(n)]
