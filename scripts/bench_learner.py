@@ -32,6 +32,7 @@ from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.configs import apply_overrides, named_config
 from hacman_drake.learning.hybrid_td3 import HybridTD3
 from hacman_drake.learning.compile import compile_agent
+from hacman_drake.learning.hardware import native_bf16, resolve_compile, resolve_precision
 from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
@@ -135,7 +136,8 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     agent.critic_opt.step = timed(agent.critic_opt.step)
     warm = batch_to_tensors(raw, cfg, dev)
     flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up (eager: FLOPs are the model's)
-    if cfg.train.compile:  # timed as the config trains (train.compile), after its compile
+    compiled = resolve_compile(cfg.train.compile, cfg.network.precision, dev)
+    if compiled:  # timed as the config trains (train.compile), after its compile
         compile_agent(agent)
         for _ in range(2 * cfg.algo.policy_delay):  # fresh batches: their plans fill lazily (other guards)
             agent.update(batch_to_tensors(raw, cfg, dev))
@@ -156,9 +158,9 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
     n_pts = n_obj + n_bg
     buf = ReplayBuffer(16, n_pts, fps_sizes=fps_sizes(n_pts, cfg.network.backbone))
     bpt = buf.bytes_per_transition(mean_episode_length=10)
-    prec = cfg.network.precision
+    prec = resolve_precision(cfg.network.precision, dev)  # "auto" as this machine runs it
     return {"config": name, "points": f"{n_obj}+{n_bg}", "device": dev.type,
-            "precision": prec + ("+c" if cfg.train.compile else ""),
+            "precision": prec + ("+c" if compiled else ""),
             "updates_per_s": 1.0 / per, "s_per_update": per, "sampling_s": t_plan / n,
             "network_s": t_upd / n, "optimiser_s": opt_time[0] / n, "gflop": flops / 1e9,
             "peak_frac": flops / (t_upd / n) / 1e9 / peaks[prec], "blocks": blocks,
@@ -223,7 +225,7 @@ def main() -> None:
         dev = torch.device(dev_name)
         peaks = {"fp32": matmul_peak(torch.float32, dev), "bf16": matmul_peak(torch.bfloat16, dev)}
         print(f"[{dev_name}] matmul peak 4096x1024x1024: fp32 {peaks['fp32']:.0f} GFLOP/s, "
-              f"bf16 {peaks['bf16']:.0f} GFLOP/s ({load()})")
+              f"bf16 {peaks['bf16']:.0f} GFLOP/s, native bf16: {'yes' if native_bf16(dev.type) else 'no'} ({load()})")
         print(f"{'config':<10} {'points':>8} {'prec':>5} {'upd/s':>7} {'s/upd':>7} {'sampl':>6} {'netw':>6} "
               f"{'optim':>6} {'GFLOP':>7} {'%peak':>6} {'B/trans':>8} {'GB@200k':>8}")
         runs = []

@@ -16,6 +16,8 @@ import yaml
 from hacman_drake.config_checks import command_line_value
 from hacman_drake.envs.spaces import ActionLayout
 
+PRECISIONS = ("fp32", "bf16", "auto")  # network.precision; "auto" resolves per device (learning/hardware.py)
+
 FORMAT_VERSION = 1
 
 
@@ -44,9 +46,11 @@ class NetworkConfig:
     actor_mlp: list[int] = field(default_factory=lambda: [128, 128, 128])
     # False = "No Actor Map" ablation: one motion vector from the global feature, critic map kept
     actor_map: bool = True
-    # "fp32", or "bf16": networks run under torch.autocast(bfloat16) (AMX/tensor cores); weights,
-    # optimiser state, targets and losses stay fp32. fp32 is the default so configs saved before
-    # this key existed (the shipped checkpoints) evaluate exactly as they were trained.
+    # "fp32", "bf16": networks run under torch.autocast(bfloat16) (AMX/tensor cores), or "auto": bf16
+    # where the device multiplies bf16 natively, else fp32 (learning/hardware.py; emulated bf16 was
+    # ~100x slower on an AVX2 CPU). Weights, optimiser state, targets and losses stay fp32. fp32 is
+    # the default so configs saved before this key existed (the shipped checkpoints) evaluate exactly
+    # as they were trained.
     precision: str = "fp32"
     # "segmentation" (HACMan: per-point features from the PointNet++ segmentation backbone), or
     # "global_query" (the appendix's extra baseline: actor and critic see the classification-style
@@ -155,7 +159,7 @@ class TrainConfig:
     overlap_collection: bool = True
     # The learner's networks as torch.compile'd kernels (learning/compile.py): same math, float
     # rounding differs. Costs a compile per batch shape when a run starts; eval and run stay eager.
-    compile: bool = False
+    compile: bool | str = False  # or "auto": compiled where bf16 runs natively (learning/hardware.py)
 
 
 @dataclass
@@ -188,8 +192,11 @@ class Config:
 
     def validate(self) -> "Config":
         a, o = self.algo, self.obs
-        if self.network.precision not in ("fp32", "bf16"):
-            raise ValueError(f"network.precision must be 'fp32' or 'bf16', got {self.network.precision!r}")
+        if self.network.precision not in PRECISIONS:
+            raise ValueError(f"network.precision must be one of {', '.join(PRECISIONS)}, "
+                             f"got {self.network.precision!r}")
+        if not (isinstance(self.train.compile, bool) or self.train.compile == "auto"):
+            raise ValueError(f"train.compile must be true, false or 'auto', got {self.train.compile!r}")
         if a.location_policy not in ("softmax", "random"):
             raise ValueError(f"algo.location_policy must be 'softmax' or 'random', got {a.location_policy!r}")
         if self.network.point_features not in ("segmentation", "global_query"):
@@ -299,9 +306,11 @@ def cpu() -> Config:
       * critic/actor MLPs [64, 64] / [64] (paper [128, 128, 128]);
       * lr 1e-3 and rewards x10, 1000 initial random steps (paper 1e-4, x1, 10000), as cpu-small:
         what made the toy and the single-cube planar runs learn within hours here;
-      * bf16 autocast over the networks (the paper trains in fp32); weights, optimiser state,
+      * precision "auto": bf16 autocast over the networks where the CPU multiplies bf16 natively
+        (AMX, AVX512-BF16), fp32 elsewhere (the paper trains in fp32); weights, optimiser state,
         targets and losses stay fp32 (tests/learning/test_learns_toy.py compares the two);
-      * the networks compiled (train.compile; 1.5x per update, scripts/bench_learner.py --ab-compile).
+      * compile "auto": the networks compiled under bf16 (train.compile; 1.5x per update on an AMX
+        Xeon) and eager in fp32 (compiled was 0.74x on an AVX2 EPYC; scripts/bench_learner.py --ab-compile).
     Unchanged: batch 64, gamma 0.99, 2 critic updates per env step, actor and target updates
     every 4th critic update (0.5 per env step), tau 0.005, beta 0.1, clamp [-20, 0] in env
     reward units (AlgoConfig.target_clamp).
@@ -310,11 +319,11 @@ def cpu() -> Config:
     cfg.name = "cpu"
     bb = cfg.network.backbone
     bb.sa1_ratio, bb.sa1_radius = 0.125, 0.3
-    cfg.network.precision = "bf16"
+    cfg.network.precision = "auto"
     cfg.obs = ObsConfig(num_object_points=400, num_background_points=400)
     cfg.train.buffer_size = 200_000
     cfg.train.torch_threads = 2
-    cfg.train.compile = True
+    cfg.train.compile = "auto"
     return cfg
 
 
@@ -324,11 +333,13 @@ def paper() -> Config:
     bf16 eager and 4.04 s in fp32 compiled (same quiet machine, 2026-12-14; learning/README.md).
     Weights, optimiser state, targets and losses stay fp32 (tests/learning/test_precision.py
     compares the paper-sized networks' Q values and gradients in both precisions).
-    `--set network.precision=fp32 --set train.compile=false` runs it as the paper did.
+    Both are "auto": bf16 and compiled where the device has native bf16 (AMX, AVX512-BF16, CUDA),
+    fp32 eager elsewhere (learning/hardware.py). `--set network.precision=fp32 --set
+    train.compile=false` runs it as the paper did.
     """
     cfg = Config()
-    cfg.network.precision = "bf16"
-    cfg.train.compile = True
+    cfg.network.precision = "auto"
+    cfg.train.compile = "auto"
     return cfg
 
 
@@ -390,8 +401,11 @@ def _build(cls: type, data: dict[str, Any]) -> Any:
 
 # Keys that set how a run uses the machine, not what it learns (the same math; thread counts and
 # compiled kernels change float rounding only): `train --resume --set` may change them.
+# network.precision is one: bf16 autocast runs the same networks and losses at a coarser matmul
+# rounding, and a run started in bf16 on one machine may need to go on in fp32 on another that has
+# no native bf16 (learning/hardware.py).
 RUNTIME_KEYS = ("train.torch_threads", "train.compile", "train.log_every", "train.checkpoint_every",
-                "train.refill_transitions")
+                "train.refill_transitions", "network.precision")
 
 
 def same_learning(a: Config, b: Config) -> bool:

@@ -10,6 +10,7 @@ from torch import nn
 
 from hacman_drake.envs.spaces import ActionLayout
 from hacman_drake.learning.configs import Config, NetworkConfig
+from hacman_drake.learning.hardware import resolve_precision
 from hacman_drake.learning.pointnet2 import PointNet2Seg, SamplingPlan, build_plan, mlp
 
 # Per-point input features by goal encoding (xyz itself enters through the SA layers):
@@ -21,8 +22,10 @@ IN_FEATURES = GOAL_ENCODINGS["flow"]
 
 
 def autocast(device: torch.device, precision: str):
-    """bf16 autocast over a network pass when the config asks for it (outputs are cast back to fp32)."""
-    return torch.autocast(device_type=device.type, dtype=torch.bfloat16, enabled=precision == "bf16")
+    """bf16 autocast over a network pass when the config asks for it, or says "auto" on a device with
+    native bf16 (learning/hardware.py); outputs are cast back to fp32."""
+    return torch.autocast(device_type=device.type, dtype=torch.bfloat16,
+                          enabled=resolve_precision(precision, device) == "bf16")
 
 
 def point_features(flow_bn3: torch.Tensor, object_mask_bn: torch.Tensor, valid_bn: torch.Tensor,

@@ -35,6 +35,7 @@ from hacman_drake.learning.collect import Collector, make_collector
 from hacman_drake.learning.configs import (OBSERVATION_KEYS, RUNTIME_KEYS, Config, changed_values, same_learning,
                                            save_config, sync_action)
 from hacman_drake.learning.evaluate import run_episodes, summarize
+from hacman_drake.learning.hardware import describe, resolve_compile, warn_if_emulated
 from hacman_drake.learning.hybrid_td3 import SATURATED_PREACT, Batch
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning import neighbours_cpu
@@ -196,7 +197,10 @@ class Trainer:
         self.collector_factory = collector_factory or make_collector
         torch.manual_seed(opts.seed)
         self.agent = make_agent(cfg, self.device, seed=opts.seed)
-        if cfg.train.compile:
+        warn_if_emulated(cfg.network.precision, self.device)
+        # the networks as this machine runs them ("auto" resolved), printed when the run starts
+        self.networks_as = describe(cfg.network.precision, cfg.train.compile, self.device)
+        if resolve_compile(cfg.train.compile, cfg.network.precision, self.device):
             from hacman_drake.learning.compile import compile_agent
 
             compile_agent(self.agent)
@@ -356,6 +360,7 @@ class Trainer:
         collector = self.collector_factory(self.opts.variant, self.num_envs, self.opts.seed + 7919 * self.episodes,
                                            self.env_options, processes=self.opts.processes,
                                            **self._ray_kwargs())
+        print(f"networks: {self.networks_as}", flush=True)
         bar = None
         if self.opts.progress:
             from tqdm import tqdm

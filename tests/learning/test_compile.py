@@ -59,9 +59,9 @@ def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     fresh.load_state_dict(compiled.state_dict())
 
 
-def test_cpu_and_paper_configs_compile_and_cpu_small_does_not():
-    assert named_config("cpu").train.compile
-    assert not named_config("cpu-small").train.compile and named_config("paper").train.compile
+def test_cpu_and_paper_configs_compile_where_it_pays_and_cpu_small_does_not():
+    assert named_config("cpu").train.compile == "auto" and named_config("paper").train.compile == "auto"
+    assert named_config("cpu-small").train.compile is False  # test_hardware: what "auto" resolves to
 
 
 @pytest.mark.slow

@@ -29,9 +29,8 @@ def _cosine(a: torch.Tensor, b: torch.Tensor) -> float:
 
 
 def test_paper_networks_in_bf16_match_fp32():
-    cfg = apply_overrides(named_config("paper"), ["algo.batch_size=8", "train.compile=false",
+    cfg = apply_overrides(named_config("paper"), ["algo.batch_size=8", "train.compile=false", "network.precision=bf16",
                                                   "obs.num_object_points=200", "obs.num_background_points=200"])
-    assert cfg.network.precision == "bf16"
     torch.manual_seed(0)
     bf16 = HybridTD3(cfg, "cpu", seed=0)
     fp32 = HybridTD3(apply_overrides(cfg, ["network.precision=fp32"]), "cpu", seed=0)
