@@ -38,7 +38,7 @@ def test_shipped_checkpoints_have_versioned_plain_configs():
 
 
 RUNS_6D = ["single-6d-fixed-init", "single-6d", "single-6d/from-scratch", "single-planar-cpu", "single-6d-cpu", "all-6d",
-           "all-6d/from-scratch"]
+           "all-6d/from-scratch", "all-6d/from-scratch-cpu"]
 
 
 @pytest.mark.slow
