@@ -61,7 +61,7 @@ def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
 
 def test_cpu_and_paper_configs_compile_where_it_pays_and_cpu_small_does_not():
     assert named_config("cpu").train.compile == "auto" and named_config("paper").train.compile == "auto"
-    assert named_config("cpu-small").train.compile is False  # test_hardware: what "auto" resolves to
+    assert named_config("cpu-small").train.compile is False  # test_precision_by_machine: what "auto" resolves to
 
 
 @pytest.mark.slow
