@@ -274,6 +274,10 @@ def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp
                      *CLI_COMMON]) == 0
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["step"] == 60
     assert load_config(out / "config.yaml", complete=True).train.torch_threads == 2  # kept for later resumes
+    # a run goes on in another precision, e.g. in fp32 on a machine without native bf16
+    assert cli.main(["train", "--resume", "--steps", "70", "--out", str(out), "--set", "network.precision=auto",
+                     *CLI_COMMON]) == 0
+    assert load_config(out / "config.yaml", complete=True).network.precision == "auto"
     capsys.readouterr()
     assert cli.main(["train", "--resume", "--steps", "80", "--out", str(out), "--set", "algo.lr=0.01", *CLI_COMMON]) == 2
     assert "train.torch_threads" in capsys.readouterr().err
