@@ -122,8 +122,15 @@ def gather_points(x_bnc: torch.Tensor, idx_b_any: torch.Tensor) -> torch.Tensor:
 
 
 def interpolate(feat_bmc: torch.Tensor, idx_bnk: torch.Tensor, w_bnk: torch.Tensor) -> torch.Tensor:
-    """Weighted sum of source features at k-NN indices -> (B, n, C)."""
-    return (gather_points(feat_bmc, idx_bnk) * w_bnk.unsqueeze(-1).to(feat_bmc.dtype)).sum(-2)
+    """Weighted sum of source features at k-NN indices -> (B, n, C).
+
+    The k (3) terms are added one slice at a time, in the order a reduction over dim -2 adds
+    them: torch's reduction over a middle dimension is slow on CPU (see max_over_neighbours)."""
+    w_bnk1 = w_bnk.unsqueeze(-1).to(feat_bmc.dtype)
+    out_bnc = gather_points(feat_bmc, idx_bnk[:, :, 0]) * w_bnk1[:, :, 0]
+    for j in range(1, idx_bnk.shape[2]):  # one gather per slice: backward scatters into (B, m, C) only
+        out_bnc = out_bnc + gather_points(feat_bmc, idx_bnk[:, :, j]) * w_bnk1[:, :, j]
+    return out_bnc
 
 
 def normalize_positions(pos_bn3: torch.Tensor, valid_bn: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -236,7 +243,22 @@ def build_plan(points_bn3: torch.Tensor, valid_bn: torch.Tensor, cfg: BackboneCo
 
 
 # ----------------------------------------------------------------------------- modules
-def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
+class PointwiseMLP(nn.Sequential):
+    """Linear+ReLU stack applied to the last dimension, run on the 2-D (rows, C) view.
+
+    On an N-D input nn.Linear returns a view of its 2-D product, so an in-place ReLU after it is an
+    in-place op on a view, which autograd undoes in backward with full-size copies (CopySlices):
+    ~5% of a cpu-config update at 400+400. The parameters and their names are nn.Sequential's."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        lead = x.shape[:-1]
+        h = x.reshape(-1, x.shape[-1])
+        for layer in self:
+            h = layer(h)
+        return h.view(*lead, h.shape[-1])
+
+
+def mlp(channels: list[int], last_act: bool = True) -> PointwiseMLP:
     """Linear+ReLU stack (no batch norm: padded points would pollute the statistics).
 
     ReLUs are in place: a Linear's backward needs its input, not its output, so nothing is lost,
@@ -247,21 +269,50 @@ def mlp(channels: list[int], last_act: bool = True) -> nn.Sequential:
         layers.append(nn.Linear(channels[i], channels[i + 1]))
         if i < len(channels) - 2 or last_act:
             layers.append(nn.ReLU(inplace=True))
-    return nn.Sequential(*layers)
+    return PointwiseMLP(*layers)
 
 
-def max_over_neighbours(h_bmkc: torch.Tensor) -> torch.Tensor:
-    """max over dim 2. Without autograd, on CPU, a loop of in-place maxima over the k slices:
-    torch's reduction over a middle dimension ran 5x slower there (36 vs 7 ms on 6.5M values).
-    Under autograd amax, whose backward splits ties (padding slots repeat the first neighbour)
-    exactly. (A slice-wise backward that gives each max to its first slot saved ~12% of an SA1
-    pass but moves gradients by float rounding, enough to change the seeded toy run.)"""
-    if (torch.is_grad_enabled() and h_bmkc.requires_grad) or h_bmkc.device.type != "cpu":
-        return h_bmkc.amax(dim=2)
+def _max_slices(h_bmkc: torch.Tensor) -> torch.Tensor:
     out = h_bmkc.select(2, 0).clone()
     for j in range(1, h_bmkc.shape[2]):
         torch.maximum(out, h_bmkc.select(2, j), out=out)
     return out
+
+
+class _MaxOverNeighbours(torch.autograd.Function):
+    """amax over dim 2 with amax's own backward, grad / (number of tied maxima) at every tied slot,
+    computed in the same operations, so gradients are bit-identical. Written out because torch's
+    AmaxBackward counts the ties in int64 and reduces over the middle dimension: 14% of a
+    cpu-config update at 400+400, against ~4% here."""
+
+    @staticmethod
+    def forward(ctx, h_bmkc: torch.Tensor) -> torch.Tensor:
+        out_bmc = _max_slices(h_bmkc)
+        ctx.save_for_backward(h_bmkc, out_bmc)
+        return out_bmc
+
+    @staticmethod
+    def backward(ctx, g_bmc: torch.Tensor) -> torch.Tensor:
+        h_bmkc, out_bmc = ctx.saved_tensors
+        mask_bmkc = h_bmkc.eq(out_bmc.unsqueeze(2)).to(g_bmc.dtype)
+        count_bmc = mask_bmkc.select(2, 0).clone()
+        for j in range(1, mask_bmkc.shape[2]):
+            count_bmc.add_(mask_bmkc.select(2, j))
+        return mask_bmkc.mul_((g_bmc / count_bmc).unsqueeze(2))
+
+
+def max_over_neighbours(h_bmkc: torch.Tensor) -> torch.Tensor:
+    """max over dim 2. On CPU a loop of in-place maxima over the k slices: torch's reduction over a
+    middle dimension ran 5x slower there (36 vs 7 ms on 6.5M values). Under autograd its backward
+    splits ties (padding slots repeat the first neighbour) exactly as amax's does (_MaxOverNeighbours).
+    (A slice-wise backward that gives each max to its first slot saved ~12% of an SA1 pass but
+    moves gradients by float rounding, enough to change the seeded toy run.) On CUDA, and under
+    autograd in torch.compile: amax."""
+    if h_bmkc.device.type != "cpu":
+        return h_bmkc.amax(dim=2)
+    if torch.is_grad_enabled() and h_bmkc.requires_grad:
+        return h_bmkc.amax(dim=2) if torch.compiler.is_compiling() else _MaxOverNeighbours.apply(h_bmkc)
+    return _max_slices(h_bmkc)
 
 
 class SetAbstraction(nn.Module):

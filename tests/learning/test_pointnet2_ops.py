@@ -203,3 +203,37 @@ def test_max_over_neighbours_without_autograd_equals_amax():
     h[:, :, 4:] = h[:, :, :1]  # padding repeats the first neighbour
     with torch.no_grad():
         assert torch.equal(max_over_neighbours(h), h.amax(dim=2))
+
+
+def test_max_over_neighbours_gradient_is_amaxs_bit_for_bit_with_ties():
+    from hacman_drake.learning.pointnet2 import max_over_neighbours
+
+    gen = torch.Generator().manual_seed(3)
+    h = torch.randn(3, 7, 8, 5, generator=gen)
+    h[:, :, 5:] = h[:, :, :1]  # padding repeats the first neighbour: 4-way ties
+    g = torch.randn(3, 7, 5, generator=gen)
+    a = h.clone().requires_grad_(True)
+    b = h.clone().requires_grad_(True)
+    out_a = max_over_neighbours(a)
+    out_b = b.amax(dim=2)
+    (grad_a,) = torch.autograd.grad(out_a, a, g)
+    (grad_b,) = torch.autograd.grad(out_b, b, g)
+    assert torch.equal(out_a, out_b)
+    assert torch.equal(grad_a, grad_b)
+    assert torch.equal(grad_a.sum(2), g)  # ties share the gradient; nothing is lost
+
+
+def test_pointwise_mlp_keeps_sequential_names_and_values_on_nd_inputs():
+    from hacman_drake.learning.pointnet2 import mlp
+
+    torch.manual_seed(0)
+    net = mlp([4, 8, 3], last_act=False)
+    ref = torch.nn.Sequential(*net)  # the same layers, applied by nn.Linear to the N-D tensor
+    assert list(net.state_dict()) == ["0.weight", "0.bias", "2.weight", "2.bias"]
+    x = torch.randn(2, 5, 6, 4, requires_grad=True)
+    y = net(x)
+    assert y.shape == (2, 5, 6, 3)
+    assert torch.equal(y, ref(x))
+    (gx,) = torch.autograd.grad(y.sum(), x)
+    (gref,) = torch.autograd.grad(ref(x).sum(), x)
+    assert torch.equal(gx, gref)
