@@ -237,3 +237,25 @@ def test_pointwise_mlp_keeps_sequential_names_and_values_on_nd_inputs():
     (gx,) = torch.autograd.grad(y.sum(), x)
     (gref,) = torch.autograd.grad(ref(x).sum(), x)
     assert torch.equal(gx, gref)
+
+
+def test_set_abstraction_pools_before_its_last_relu_with_the_same_values_and_gradients():
+    """relu(max) = max(relu): the SA applies its last ReLU after the max-pool, bit for bit."""
+    from hacman_drake.learning.pointnet2 import SetAbstraction, gather_points
+
+    torch.manual_seed(1)
+    sa = SetAbstraction(4, [8, 6, 5])
+    pos, valid = _cloud(5, b=2, n=40)
+    centers = pos[:, :6]
+    nbr, _ = ball_query(pos, valid, centers, 0.4, 7)  # small balls: padding repeats, ties in the max
+    x = torch.randn(2, 40, 4, requires_grad=True)
+
+    def relu_then_max(x):
+        h = sa.lin_x(x) + sa.lin_p(pos)
+        pairs = gather_points(h, nbr) - sa.lin_p(centers).unsqueeze(2)
+        return sa.rest(pairs.relu()).amax(2)  # the whole MLP, its last ReLU included, then the max
+
+    out, ref = sa(x, pos, centers, nbr), relu_then_max(x)
+    assert torch.equal(out, ref)
+    g = torch.randn_like(out)
+    assert torch.equal(torch.autograd.grad(out, x, g)[0], torch.autograd.grad(ref, x, g)[0])
