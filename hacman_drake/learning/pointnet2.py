@@ -250,12 +250,16 @@ class PointwiseMLP(nn.Sequential):
     in-place op on a view, which autograd undoes in backward with full-size copies (CopySlices):
     ~5% of a cpu-config update at 400+400. The parameters and their names are nn.Sequential's."""
 
+    @property
+    def ends_in_relu(self) -> bool:
+        return len(self) > 0 and isinstance(self[-1], nn.ReLU)
+
     def forward(self, x: torch.Tensor, last_act: bool = True) -> torch.Tensor:
         """`last_act=False` leaves out a final ReLU, for callers that apply it after a max-pool
         (max and ReLU commute, and the pooled tensor is k times smaller)."""
         lead = x.shape[:-1]
         h = x.reshape(-1, x.shape[-1])
-        n = len(self) - 1 if not last_act and len(self) and isinstance(self[-1], nn.ReLU) else len(self)
+        n = len(self) - 1 if not last_act and self.ends_in_relu else len(self)
         for i in range(n):
             h = self[i](h)
         return h.view(*lead, h.shape[-1])
@@ -349,7 +353,7 @@ class SetAbstraction(nn.Module):
         # the MLP's last ReLU runs after the max (relu(max) = max(relu), same values and gradients
         # but for exact zeros), on k times fewer values
         pooled_bmc = max_over_neighbours(self.rest(h_bmkc.relu_(), last_act=False))
-        return pooled_bmc.relu() if len(self.rest) and isinstance(self.rest[-1], nn.ReLU) else pooled_bmc
+        return pooled_bmc.relu() if self.rest.ends_in_relu else pooled_bmc
 
     def forward(self, x_bnc, pos_bn3, center_bm3, nbr_bmk):
         h_bnc = self.lin_x(x_bnc) + self.lin_p(pos_bn3)
