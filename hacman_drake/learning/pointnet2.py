@@ -9,6 +9,7 @@ target copies.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -260,8 +261,8 @@ class PointwiseMLP(nn.Sequential):
         lead = x.shape[:-1]
         h = x.reshape(-1, x.shape[-1])
         n = len(self) - 1 if not last_act and self.ends_in_relu else len(self)
-        for i in range(n):
-            h = self[i](h)
+        for layer in itertools.islice(self, n):
+            h = layer(h)
         return h.view(*lead, h.shape[-1])
 
 
