@@ -89,7 +89,9 @@ class ToyPushEnv(gym.Env):
         # action_space.sample() always names an object point.
         self.action_space = modes.mode_action_space(action_mode, action_space(self.n, self.n_obj, self.layout))
         self.gripper = np.zeros(3)
-        self._rng = np.random.default_rng(seed)
+        # Starts and goals come from the episode stream, observations from a generator per episode
+        # drawn from it: episode k is the same whatever the earlier episodes' lengths (as in Drake).
+        self._episodes = self._rng = np.random.default_rng(seed)
         self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
         self._obs: dict | None = None
         self._episode_over = self._closed = False
@@ -125,8 +127,10 @@ class ToyPushEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         check_can_step(True, False, self._closed)
         if seed is not None:
-            self._rng = np.random.default_rng(seed)
+            self._episodes = np.random.default_rng(seed)
+            self._rng = self._episodes
             self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
+        self._rng = self._episodes
         self.pos, self.rot = self._random_pose(self._rng.uniform(-0.1, 0.1, size=2))
         ang = self._rng.uniform(-np.pi, np.pi)
         dist = self._rng.uniform(*self.goal_translation)
@@ -138,6 +142,7 @@ class ToyPushEnv(gym.Env):
             self.goal_pos = np.array([gxy[0], gxy[1], self.pos[2]])
         self.steps = 0
         self._episode_over = False
+        self._rng = np.random.default_rng(self._episodes.integers(2**63 - 1))  # this episode's observations
         self._obs = self._observe()
         if self.action_mode == "delta":  # start above the object, as the Drake env
             centre, half = modes.object_bbox(self._obs["points"], self._obs["object_mask"], self._obs["valid"])

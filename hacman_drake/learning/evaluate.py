@@ -24,23 +24,30 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     policy does and however the envs interleave. Each record names it (`env`, `episode`) and the
     records come back in that order: two evals with the same seed and number of envs can be
     compared episode by episode (`paired_comparison`), and so can the trainer's evals at two steps
-    (one collector, reseeded). The learner's point subsample comes from a generator of env i's own
-    that advances every step, so its draws in episode k depend on the lengths of episodes 0..k-1:
-    they match between two evals only while those lengths do (not, e.g., between `--max-steps 10`
-    and 30; models/checkpoints/all-6d/RESULTS.md).
+    (one collector, reseeded). The learner's point subsample in episode k of env i comes from a
+    generator of that episode's own (`rng`'s draw for env i, and k), so two evals with one seed
+    see the same subsamples at each episode's start whatever the earlier episodes' lengths (also
+    between `--max-steps 10` and 30). Evals written before 2026-12-22 drew from one generator per
+    env that ran on from episode to episode; the same seed gives other draws now.
     """
     n = collector.num_envs
     quota = [episodes // n + (i < episodes % n) for i in range(n)]
-    env_rngs = rng.spawn(n)
+    entropy = [int(x) for x in rng.integers(2**63 - 1, size=n)]
+
+    def episode_rng(i: int) -> np.random.Generator:
+        return np.random.default_rng([entropy[i], index[i]])
+
     obs = collector.reset(reseed=True)
     ret, length, index = [0.0] * n, [0] * n, [0] * n
     start = [_start_distance(o) for o in obs]
     records: list[dict] = []
+    env_rngs = [episode_rng(i) for i in range(n)]
 
     def finish(i: int, record: dict, next_obs: dict) -> None:
         records.append({"env": i, "episode": index[i], "start_distance": start[i], **record})
         quota[i] -= 1
         index[i] += 1
+        env_rngs[i] = episode_rng(i)
         obs[i], ret[i], length[i], start[i] = next_obs, 0.0, 0, _start_distance(next_obs)
 
     while any(q > 0 for q in quota):

@@ -75,3 +75,19 @@ def test_episode_truncates_at_max_steps():
         obs, _, term, trunc, _ = env.step({"point": bg_free, "motion": np.zeros(3, np.float32)})
         flags.append((term, trunc))
     assert flags[-1] == (False, True) and flags[0] == (False, False)
+
+
+@pytest.mark.parametrize("variant", ["toy-planar", "toy-6d"])
+def test_an_episode_is_the_same_whatever_the_earlier_ones_lengths(variant):
+    """Episode k's start, goal and first observation come from the episode stream, not from how
+    many observations earlier episodes drew: evals of two policies face the same episodes."""
+    firsts = []
+    for pushes in (1, 4):
+        env = make_env(variant, seed=11)
+        obs, _ = env.reset(seed=11)
+        for _ in range(pushes):
+            obs, *_ = env.step({"point": _side_point(obs, np.array([0.0, 1.0, 0.0])),
+                                "motion": np.array([0.0, 0.5, 0.0], np.float32)})
+        firsts.append(env.reset()[0])
+    for k in firsts[0]:
+        np.testing.assert_array_equal(firsts[0][k], firsts[1][k])

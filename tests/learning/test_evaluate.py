@@ -114,3 +114,28 @@ def test_success_within_k_steps_counts_episodes_solved_by_step_k(tmp_path):
     summary = {**summarize(recs), "success_within_steps": within}
     write_report(recs, summary, tmp_path)
     assert (tmp_path / "success_within_steps.png").stat().st_size > 5000
+
+
+def test_each_episode_starts_from_the_same_subsample_whatever_came_before(tiny_cfg, monkeypatch):
+    """Two policies that end their episodes at different steps still see the same learner subsample
+    of each episode's first observation: the draws come from a generator per episode, not one per
+    env that runs on (which paired only the episodes before the first difference in length)."""
+    import hacman_drake.learning.evaluate as evaluate
+
+    seen: list[dict] = []
+    real = evaluate.to_learner_obs
+
+    def recording(obs, cfg, rng):
+        out = real(obs, cfg, rng)
+        seen[-1][np.asarray(obs["points"]).tobytes()] = out["index"].tobytes()
+        return out
+
+    monkeypatch.setattr(evaluate, "to_learner_obs", recording)
+    runs = []
+    for agent_seed in (0, 1):
+        seen.append({})
+        runs.append(_toy_eval(tiny_cfg, agent_seed=agent_seed, episodes=8, envs=2))
+    assert [r["length"] for r in runs[0]] != [r["length"] for r in runs[1]]
+    common = seen[0].keys() & seen[1].keys()  # the episodes' first observations (same starts)
+    assert len(common) >= 8
+    assert all(seen[0][k] == seen[1][k] for k in common)
