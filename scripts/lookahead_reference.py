@@ -229,8 +229,36 @@ def _rate(rs: list[dict]) -> list:
     return [sum(r["success"] for r in rs), len(rs)]
 
 
+def plot_within_steps(out_png: str, runs: list[str], max_steps: int = 10) -> None:
+    """Success within k pushes for each `DIR[=LABEL]` (a search run's or an eval's folder, both
+    hold episodes.json): the search beside the policy it steers by."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hacman_drake.learning.evaluate import success_within_steps
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for item in runs:
+        folder, _, label = item.partition("=")
+        records = json.loads((Path(folder) / "episodes.json").read_text())
+        curve = success_within_steps(records, max_steps)
+        ax.plot(range(1, max_steps + 1), curve, marker="o", ms=3, label=f"{label or Path(folder).name} ({curve[-1]:.2f})")
+    ax.set_xlabel("pushes")
+    ax.set_ylabel("share of episodes solved")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=120)
+    print(f"wrote {out_png}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--plot", nargs="+", metavar=("OUT.png", "DIR[=LABEL]"),
+                   help="only plot success within k pushes for these runs' or evals' episodes.json")
     p.add_argument("--variant", default="single-6d")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=5150)
@@ -247,8 +275,12 @@ def main() -> None:
                    help="the search simulates each step from the object moved by this much (sd, horizontal mm and "
                         "degrees about the vertical, one draw per step) and the chosen push runs from the true state")
     p.add_argument("--face-weight", type=float, default=0.1, help="face-first: metres per 90 deg turned over")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out")
     args = p.parse_args()
+    if args.plot:
+        return plot_within_steps(args.plot[0], args.plot[1:])
+    if not args.out:
+        p.error("--out is required (or --plot)")
     out = Path(args.out)
     if out.exists() and any(out.iterdir()):
         raise SystemExit(f"{out} is not empty; choose a new --out")
