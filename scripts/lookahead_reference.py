@@ -176,6 +176,8 @@ def run_worker(job: dict) -> list[dict]:
             kind = ("policy" if best == 0 else "policy_sample" if best <= job["policy_samples"] else "random") \
                 if policy is not None else "random"
             steps.append({"before": here, "best": dists[best], "tried": len(dists), "chosen": kind,
+                          # whether the chosen push touches where the policy's greedy one does
+                          "same_point_as_policy": bool(policy is not None and cands[best]["point"] == cands[0]["point"]),
                           "replayed": flow_distance(p_O, env.object_pose(), env.goal_pose),
                           "policy": dists[0] if policy is not None else None,
                           "policy_best": bool(policy is not None and best == 0),
@@ -213,6 +215,7 @@ def summarize(records: list[dict], threshold: float) -> dict:
            "replay_abs_error_cm_max": float(max([abs(s["replayed"] - s["best"]) * 100 for s in steps
                                                  if np.isfinite(s["best"])] or [0.0])),
            "chosen": {k: sum(s.get("chosen") == k for s in steps) for k in ("policy", "policy_sample", "random")},
+           "chosen_at_the_policy_point": sum(bool(s.get("same_point_as_policy")) for s in steps),
            "steps": len(steps)}
     pol = [s for s in steps if s["policy"] is not None]
     if pol:
