@@ -42,18 +42,24 @@ import numpy as np  # noqa: E402
 FAILED = float("inf")  # a candidate that errs or leaves the bin is never chosen
 
 
+def object_indices(obs: dict) -> np.ndarray:
+    """Indices of the observation's valid object points."""
+    return np.flatnonzero((np.asarray(obs["object_mask"]) > 0.5) & (np.asarray(obs["valid"]) > 0.5))
+
+
 def body_points(obs: dict, X_WO: np.ndarray) -> np.ndarray:
     """The observed object points in the object's frame: where the distance to goal is measured."""
-    m = (np.asarray(obs["object_mask"]) > 0.5) & (np.asarray(obs["valid"]) > 0.5)
-    p_W = np.asarray(obs["points"], float)[m]
+    p_W = np.asarray(obs["points"], float)[object_indices(obs)]
     return (p_W - X_WO[:3, 3]) @ X_WO[:3, :3]
 
 
 def flow_distance(p_O: np.ndarray, X_WO: np.ndarray, X_WG: np.ndarray) -> float:
-    """Mean distance between the points at X_WO and at the goal X_WG: the env's goal distance."""
-    a = p_O @ X_WO[:3, :3].T + X_WO[:3, 3]
-    b = p_O @ X_WG[:3, :3].T + X_WG[:3, 3]
-    return float(np.linalg.norm(a - b, axis=1).mean())
+    """The env's goal distance (its ground-truth flow, averaged) of the body points p_O with the
+    object at X_WO."""
+    from hacman_drake.perception.goal_flow import ground_truth_flow, mean_flow_distance
+
+    mask = np.ones(len(p_O))
+    return mean_flow_distance(ground_truth_flow(p_O @ X_WO[:3, :3].T + X_WO[:3, 3], X_WO, X_WG, mask), mask)
 
 
 def perturbed(X_WO: np.ndarray, rng: np.random.Generator, mm: float, deg: float) -> np.ndarray:
@@ -70,8 +76,7 @@ def perturbed(X_WO: np.ndarray, rng: np.random.Generator, mm: float, deg: float)
 
 
 def random_action(obs: dict, rng: np.random.Generator, width: int) -> dict:
-    idx = np.flatnonzero((np.asarray(obs["object_mask"]) > 0.5) & (np.asarray(obs["valid"]) > 0.5))
-    return {"point": int(rng.choice(idx)), "motion": rng.uniform(-1.0, 1.0, width).astype(np.float32)}
+    return {"point": int(rng.choice(object_indices(obs))), "motion": rng.uniform(-1.0, 1.0, width).astype(np.float32)}
 
 
 def search_cost(cost: str, distance: float, X1: np.ndarray, X_WG: np.ndarray, face_weight: float) -> float:
@@ -113,6 +118,8 @@ def run_worker(job: dict) -> list[dict]:
 
     torch.set_num_threads(1)
     from hacman_drake.envs import make_env
+    from hacman_drake.poses import turn_over_deg
+    from hacman_drake.task import rules
 
     os.sched_setaffinity(0, {job["env"] % os.cpu_count()})
     wrapped = make_env(job["variant"], seed=job["seed"], **job["overrides"])
@@ -137,7 +144,7 @@ def run_worker(job: dict) -> list[dict]:
         start, steps, t0 = float(info["goal_distance"]), [], time.perf_counter()
         success = False
         for t in range(env.config.max_steps):
-            X_WO, p_O = env.object_pose(), None
+            X_WO = env.object_pose()
             p_O = body_points(obs, X_WO)
             here = flow_distance(p_O, X_WO, env.goal_pose)
             seed = int(rng.integers(2**31))
@@ -169,7 +176,7 @@ def run_worker(job: dict) -> list[dict]:
             if after:  # reward of the push plus the critic's value of where it leads (TD3's target)
                 _, extra = policy.act([lo for _, lo in after], "greedy", rng)
                 for (i, _), q in zip(after, extra["q"]):
-                    costs[i] = -(scale * -dists[i] + gamma * float(q))
+                    costs[i] = -(scale * rules.reward(dists[i]) + gamma * float(q))
             best = int(np.argmin(costs))
             env.backend.reset(X_WO, seed)  # the chosen one, for real, from the same state
             obs, _, term, trunc, info = wrapped.step(cands[best])
@@ -185,8 +192,6 @@ def run_worker(job: dict) -> list[dict]:
             success = bool(info["success"])
             if term or trunc:
                 break
-        from hacman_drake.poses import turn_over_deg
-
         final_turn = turn_over_deg(env.object_pose()[:3, :3], env.goal_pose[:3, :3])  # off the goal's face
         records.append({"env": job["env_index"], "episode": k, "success": success, "length": len(steps),
                         "final_turn_deg": final_turn,
@@ -210,8 +215,8 @@ def summarize(records: list[dict], threshold: float) -> dict:
            "median_final_distance": float(np.median([r["goal_distance"] for r in records])),
            "turned_over": _rate([r for r in records if r["goal_turn_deg"] >= 45.0]),
            "start_face": _rate([r for r in records if r["goal_turn_deg"] < 45.0]),
-                  "replay_abs_error_cm_median": float(np.median([abs(s["replayed"] - s["best"]) * 100 for s in steps
-                                                          if np.isfinite(s["best"])] or [0.0])),
+           "replay_abs_error_cm_median": float(np.median([abs(s["replayed"] - s["best"]) * 100 for s in steps
+                                                         if np.isfinite(s["best"])] or [0.0])),
            "replay_abs_error_cm_max": float(max([abs(s["replayed"] - s["best"]) * 100 for s in steps
                                                  if np.isfinite(s["best"])] or [0.0])),
            "chosen": {k: sum(s.get("chosen") == k for s in steps) for k in ("policy", "policy_sample", "random")},

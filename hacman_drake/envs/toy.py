@@ -127,8 +127,7 @@ class ToyPushEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         check_can_step(True, False, self._closed)
         if seed is not None:
-            self._episodes = np.random.default_rng(seed)
-            self._rng = self._episodes
+            self._episodes = self._rng = np.random.default_rng(seed)
             self._body_pts, self._body_nrm = self._sample_surface(4 * self.n_obj)
         self._rng = self._episodes
         self.pos, self.rot = self._random_pose(self._rng.uniform(-0.1, 0.1, size=2))

@@ -33,14 +33,14 @@ def run_episodes(policy: HybridPolicy, collector: Collector, obs_cfg, episodes: 
     n = collector.num_envs
     quota = [episodes // n + (i < episodes % n) for i in range(n)]
     entropy = [int(x) for x in rng.integers(2**63 - 1, size=n)]
-
-    def episode_rng(i: int) -> np.random.Generator:
-        return np.random.default_rng([entropy[i], index[i]])
-
     obs = collector.reset(reseed=True)
     ret, length, index = [0.0] * n, [0] * n, [0] * n
     start = [_start_distance(o) for o in obs]
     records: list[dict] = []
+
+    def episode_rng(i: int) -> np.random.Generator:
+        return np.random.default_rng([entropy[i], index[i]])
+
     env_rngs = [episode_rng(i) for i in range(n)]
 
     def finish(i: int, record: dict, next_obs: dict) -> None:
