@@ -90,8 +90,11 @@ def add_parser(subparsers) -> None:
     e.set_defaults(func=run_eval)
 
     c = subparsers.add_parser("compare", help="compare two evals of the same episodes (same --seed, --episodes "
-                                              "and --workers) episode by episode: exact McNemar test")
-    c.add_argument("evals", nargs=2, metavar="EVAL", help="eval results folders (holding episodes.json)")
+                                              "and --workers) episode by episode: exact McNemar test; several "
+                                              "pairs (one per seed) are pooled")
+    c.add_argument("evals", nargs="+", metavar="EVAL",
+                   help="eval results folders (holding episodes.json), in pairs A B [A B ...]: the two of a pair "
+                        "ran the same episodes")
     c.set_defaults(func=run_compare)
 
 
@@ -314,7 +317,10 @@ def run_compare(args: argparse.Namespace) -> int:
     import json
 
     from hacman_drake.learning.evaluate import paired_comparison
+    from hacman_drake.task.summary import mcnemar_exact
 
+    if len(args.evals) % 2:
+        return _fail("compare", f"give eval folders in pairs A B [A B ...]; got {len(args.evals)}")
     runs = []
     for d in map(Path, args.evals):
         try:
@@ -323,21 +329,34 @@ def run_compare(args: argparse.Namespace) -> int:
         except (OSError, ValueError) as err:
             return _fail("compare", f"{d}: no readable episodes.json ({err})")
         runs.append((d, records, summary))
-    (da, ra, sa), (db, rb, sb) = runs
-    for key in ("variant", "split", "max_steps", "seed", "workers"):
-        if key in sa and key in sb and sa[key] != sb[key]:
-            return _fail("compare", f"the evals differ in {key} ({sa[key]!r} vs {sb[key]!r}): not the same episodes")
-    try:
-        c = paired_comparison(ra, rb)
-    except ValueError as err:
-        return _fail("compare", str(err))
+    pooled = {"episodes": 0, "both": 0, "a_only": 0, "b_only": 0, "neither": 0}
+    machines = set()
+    for (da, ra, sa), (db, rb, sb) in zip(runs[::2], runs[1::2]):
+        for key in ("variant", "split", "max_steps", "seed", "workers"):
+            if key in sa and key in sb and sa[key] != sb[key]:
+                return _fail("compare", f"{da} and {db} differ in {key} ({sa[key]!r} vs {sb[key]!r}): "
+                                        "not the same episodes")
+        try:
+            c = paired_comparison(ra, rb)
+        except ValueError as err:
+            return _fail("compare", f"{da} vs {db}: {err}")
+        _print_paired(f"A {da}", f"B {db}", c)
+        for key in pooled:
+            pooled[key] += c[key]
+        machines |= {s.get("machine", {}).get("cpu") for s in (sa, sb)} - {None}
+    if len(runs) > 2:
+        pooled["mcnemar_p"] = mcnemar_exact(pooled["a_only"], pooled["b_only"])
+        print(f"pooled over {len(runs) // 2} pairs:")
+        _print_paired("A", "B", pooled)
+    if len(machines) > 1:  # the same episodes, but float results may differ a little across CPUs
+        print(f"note: the evals ran on different CPUs ({', '.join(sorted(map(repr, machines)))}); a policy "
+              "evaluated twice can differ in a few episodes across machines (learning/README.md, Repeatability)")
+    return 0
+
+
+def _print_paired(label_a: str, label_b: str, c: dict) -> None:
     n = c["episodes"]
     ka, kb = c["both"] + c["a_only"], c["both"] + c["b_only"]
-    print(f"A {da}: {ka}/{n} = {ka / n:.3f}\nB {db}: {kb}/{n} = {kb / n:.3f}")
+    print(f"{label_a}: {ka}/{n} = {ka / n:.3f}\n{label_b}: {kb}/{n} = {kb / n:.3f}")
     print(f"same {n} episodes: both succeed {c['both']}, A only {c['a_only']}, B only {c['b_only']}, "
           f"neither {c['neither']}; exact McNemar p = {c['mcnemar_p']:.3g}")
-    ma, mb = (s.get("machine", {}).get("cpu") for s in (sa, sb))
-    if ma and mb and ma != mb:  # the same episodes, but float results may differ a little across CPUs
-        print(f"note: the evals ran on different CPUs ({ma!r} vs {mb!r}); a policy evaluated twice can "
-              "differ in a few episodes across machines (learning/README.md, Repeatability)")
-    return 0

@@ -76,6 +76,17 @@ class ObsConfig:
     # points chooses among, and shows, all of them. Training refuses it: the buffer and the updates
     # see the subsample.
     dense_map: bool = False
+    # Acting only (`--set obs.map_subsamples=32`): the maps at every env object point (as dense_map,
+    # which it implies) are averaged over this many learner subsamples of the observation, the first
+    # the one drawn without the option. The critic was trained on random subsamples, so one map's
+    # argmax picks the point its subsample overrates; the average ranks by E[Q] over subsamples
+    # (learning/README.md, "Averaged maps"). 1 = the paper's one map.
+    map_subsamples: int = 1
+
+    @property
+    def scores_env_points(self) -> bool:
+        """Whether the maps are evaluated at every env object point (dense_map or map_subsamples > 1)."""
+        return self.dense_map or self.map_subsamples > 1
 
 
 @dataclass
@@ -241,6 +252,7 @@ class Config:
                     "train.refill_transitions": (t.refill_transitions, 0),
                     "obs.num_object_points": (o.num_object_points, 0),
                     "obs.num_background_points": (o.num_background_points, 0),
+                    "obs.map_subsamples": (o.map_subsamples, 1),
                     "train.total_steps": (t.total_steps, 1), "train.num_workers": (t.num_workers, 1),
                     "train.buffer_size": (t.buffer_size, 1), "train.eval_every": (t.eval_every, 1),
                     "train.eval_episodes": (t.eval_episodes, 1), "train.checkpoint_every": (t.checkpoint_every, 1),
@@ -417,7 +429,8 @@ def same_learning(a: Config, b: Config) -> bool:
 # and grouped, the matmul precision) but not a single parameter's shape: weights trained under one
 # value run under another, so `train --init-from` may change them (a fine-tune at a denser
 # observation); a replay buffer may not follow, its observations and stored FPS plan are sized by them.
-OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "obs.dense_map", "network.precision",
+OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "obs.dense_map", "obs.map_subsamples",
+                    "network.precision",
                     *(f"network.backbone.{k}" for k in ("sa1_ratio", "sa1_radius", "sa2_ratio", "sa2_radius",
                                                          "max_neighbors", "interp_k")))
 
@@ -450,7 +463,8 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
-                         "train.refill_transitions", "action", "obs.dense_map", "algo.actor_preact_l2"})
+                         "train.refill_transitions", "action", "obs.dense_map", "obs.map_subsamples",
+                         "algo.actor_preact_l2"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

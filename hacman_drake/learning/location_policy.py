@@ -11,7 +11,7 @@ import torch
 from hacman_drake.learning.configs import AlgoConfig, NetworkConfig, ObsConfig
 from hacman_drake.learning.hybrid_td3 import HybridTD3, location_weights
 from hacman_drake.learning.networks import ObsBatch, check_dense_map
-from hacman_drake.learning.observations import attach_fps, stack, to_learner_obs
+from hacman_drake.learning.observations import LEARNER_KEYS, QUERY_KEYS, attach_fps, stack, to_learner_obs
 from hacman_drake.policy.decision import CriticMap, Decision
 
 
@@ -49,7 +49,7 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
-        check_dense_map(agent.cfg, obs_cfg is not None and obs_cfg.dense_map)
+        check_dense_map(agent.cfg, obs_cfg is not None and obs_cfg.scores_env_points)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not
@@ -121,12 +121,20 @@ class HybridPolicy:
 
     def _dense_values(self, batch: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Q (B, q) and motion (B, q, D) at every env object point (the queries), the learner's
-        subsample as the networks' context."""
+        subsample as the networks' context; with `ensemble_*` subsamples (obs.map_subsamples), the
+        mean of both over the subsamples, each scored at the same queries."""
         dev = self.agent.device
+        if "ensemble_points" in batch:
+            batch = _with_ensemble(batch)
         obs_t = ObsBatch.from_arrays(batch, self.net_cfg, dev, self.agent.cfg.obs.goal_encoding)
         query = obs_t.queries(*(torch.as_tensor(batch[k], device=dev) for k in ("query_points", "query_flow", "query_valid")))
         q_t, m_t = self.agent.point_values_at(obs_t, query)
-        return q_t.cpu().numpy(), m_t.cpu().numpy()
+        q, m = q_t.cpu().numpy(), m_t.cpu().numpy()
+        if "subsamples" in batch:  # rows b*M .. b*M+M-1 are sample b's subsamples
+            per = int(batch["subsamples"])
+            q = q.reshape(-1, per, *q.shape[1:]).mean(1)
+            m = m.reshape(-1, per, *m.shape[1:]).mean(1)
+        return q, m
 
     def decide(self, obs: dict[str, np.ndarray]) -> Decision:
         """Greedy, as at evaluation: argmax of the critic map over valid object points, with the
@@ -156,3 +164,17 @@ class HybridPolicy:
             q_k=q_k, motion_k3=motion_k,
             chosen=k, chosen_env_index=int(action["point"]), observation=obs, primitive_k=best, layout=self.layout)
         return Decision(action, critic_map)
+
+
+def _with_ensemble(batch: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A batch of B observations with M - 1 `ensemble_*` subsamples each -> B * M rows (each
+    sample's own subsample first), every row with its sample's queries; FPS is re-run for all."""
+    b, extra = batch["ensemble_points"].shape[:2]
+    out = {"subsamples": extra + 1}
+    for key in LEARNER_KEYS:
+        both = np.concatenate([batch[key][:, None], batch["ensemble_" + key]], 1)  # (B, M, size, ...)
+        out[key] = both.reshape(b * (extra + 1), *both.shape[2:])
+    for key in QUERY_KEYS:
+        out[key] = np.repeat(batch[key], extra + 1, axis=0)
+    return out
+

@@ -20,10 +20,9 @@ def _pick(idx: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return np.sort(rng.choice(idx, size=n, replace=False))
 
 
-def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Subsample object/background points; returns arrays + `index` (env index, -1 for padding)."""
-    valid = np.asarray(obs["valid"]) > 0.5
-    obj = valid & (np.asarray(obs["object_mask"]) > 0.5)
+def _subsample(obs: dict, valid: np.ndarray, obj: np.ndarray, cfg: ObsConfig,
+               rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """One draw of the learner's point set: `index` is the env index of each slot (-1 for padding)."""
     if cfg.num_object_points <= 0:
         keep = np.arange(len(valid))
         size = len(valid)
@@ -45,32 +44,53 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[
     out["object_mask"][:k] = obj[keep]
     out["valid"][:k] = valid[keep]
     out["index"][:k] = keep
+    return out
+
+
+def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Subsample object/background points; returns arrays + `index` (env index, -1 for padding).
+
+    With `cfg.map_subsamples` M > 1 the M - 1 further draws ride along as `ensemble_*` arrays
+    (M - 1, size, ...), drawn after the first, so the first is the one drawn without the option.
+    """
+    valid = np.asarray(obs["valid"]) > 0.5
+    obj = valid & (np.asarray(obs["object_mask"]) > 0.5)
+    out = _subsample(obs, valid, obj, cfg, rng)
+    if cfg.map_subsamples > 1:  # acting only: the maps are averaged over these and the first
+        more = [_subsample(obs, valid, obj, cfg, rng) for _ in range(cfg.map_subsamples - 1)]
+        for key in LEARNER_KEYS:
+            out["ensemble_" + key] = np.stack([m[key] for m in more])
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
-    if cfg.dense_map:  # every env object point, scored beside the subsample
+    if cfg.scores_env_points:  # every env object point, scored beside the subsample
         qi = np.flatnonzero(obj)
-        out["query_points"] = np.zeros((len(valid), 3), np.float32)
-        out["query_flow"] = np.zeros((len(valid), 3), np.float32)
-        out["query_valid"] = np.zeros(len(valid), np.float32)
-        out["query_index"] = np.full(len(valid), -1, np.int64)
+        n = len(valid)
+        out["query_points"] = np.zeros((n, 3), np.float32)
+        out["query_flow"] = np.zeros((n, 3), np.float32)
+        out["query_valid"] = np.zeros(n, np.float32)
+        out["query_index"] = np.full(n, -1, np.int64)
         out["query_points"][: len(qi)] = np.asarray(obs["points"][qi], np.float16)
         out["query_flow"][: len(qi)] = np.asarray(obs["flow"][qi], np.float16)
         out["query_valid"][: len(qi)] = 1.0
         out["query_index"][: len(qi)] = qi
     if "primitive_valid" in obs:  # (N, P): each primitive's precondition at each point (several primitives)
         pv = np.asarray(obs["primitive_valid"], np.float32)
+        size = len(out["valid"])
         out["primitive_valid"] = np.zeros((size, pv.shape[1]), np.float32)
-        out["primitive_valid"][:k] = pv[keep]
+        keep = out["index"][out["index"] >= 0]
+        out["primitive_valid"][: len(keep)] = pv[keep]
     return out
 
 
 def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state", "primitive_valid", *QUERY_KEYS) if k in obs_list[0])
+    keys = LEARNER_KEYS + tuple(k for k in (*FPS_KEYS, "state", "primitive_valid", *QUERY_KEYS, *ENSEMBLE_KEYS)
+                                if k in obs_list[0])
     return {k: np.stack([o[k] for o in obs_list]) for k in keys}
 
 
 FPS_KEYS = ("fps1", "fps2")
 QUERY_KEYS = ("query_points", "query_flow", "query_valid", "query_index")  # obs.dense_map
+ENSEMBLE_KEYS = tuple("ensemble_" + k for k in LEARNER_KEYS)  # obs.map_subsamples
 
 
 def attach_fps(obs_list: list[dict[str, np.ndarray]], backbone_cfg) -> None:

@@ -192,8 +192,9 @@ class Trainer:
         self.num_envs = cfg.train.num_workers if opts.num_workers is None else opts.num_workers
         if self.total_steps < 1 or self.num_envs < 1:
             raise ValueError(f"need total_steps >= 1 and num_workers >= 1, got {self.total_steps} and {self.num_envs}")
-        if cfg.obs.dense_map:
-            raise ValueError("obs.dense_map is for acting (eval, run): training stores and updates on the subsample")
+        if cfg.obs.scores_env_points:
+            raise ValueError("obs.dense_map and obs.map_subsamples are for acting (eval, run): training stores "
+                             "and updates on the subsample")
         self.collector_factory = collector_factory or make_collector
         torch.manual_seed(opts.seed)
         self.agent = make_agent(cfg, self.device, seed=opts.seed)

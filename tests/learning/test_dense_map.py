@@ -62,11 +62,12 @@ def test_dense_decision_scores_every_env_object_point_and_acts_on_one():
     np.testing.assert_array_equal(a["index"], b["index"])
 
 
-def test_training_refuses_dense_map(tmp_path):
+@pytest.mark.parametrize("option", ["obs.dense_map=true", "obs.map_subsamples=4"])
+def test_training_refuses_dense_map(tmp_path, option):
     from hacman_drake.learning.train import RunOptions, Trainer
 
-    cfg = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"])
-    with pytest.raises(ValueError, match="dense_map is for acting"):
+    cfg = apply_overrides(named_config("cpu-small"), [option])
+    with pytest.raises(ValueError, match="are for acting"):
         Trainer(cfg, RunOptions(variant="toy-planar", out_dir=tmp_path / "run"))
 
 

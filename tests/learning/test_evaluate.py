@@ -103,6 +103,26 @@ def test_compare_command_pairs_two_eval_folders(tmp_path, capsys):
     assert "differ in seed" in capsys.readouterr().err
 
 
+def test_compare_pools_several_pairs_of_evals(tmp_path, capsys):
+    """One pair per seed; the pooled line sums the pairs' counts and tests their discordant pairs."""
+    import json
+
+    from hacman_drake.cli import main
+
+    ep = lambda k, ok: {"env": 0, "episode": k, "start_distance": 0.1 + k, "object": "cube", "success": ok}  # noqa: E731
+    runs = {"a1": [True, False, False], "b1": [True, True, True], "a2": [False, True], "b2": [True, True]}
+    for name, oks in runs.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "episodes.json").write_text(json.dumps([ep(k, ok) for k, ok in enumerate(oks)]))
+        (tmp_path / name / "results.json").write_text(json.dumps({"seed": int(name[1]), "workers": 1}))
+    assert main(["compare", *(str(tmp_path / n) for n in ("a1", "b1", "a2", "b2"))]) == 0
+    out = capsys.readouterr().out
+    pooled = out.split("pooled over 2 pairs:")[1]
+    assert "A: 2/5" in pooled and "B: 5/5" in pooled and "A only 0, B only 3" in pooled and "p = 0.25" in pooled
+    assert main(["compare", str(tmp_path / "a1"), str(tmp_path / "b1"), str(tmp_path / "a2")]) == 2
+    assert "in pairs" in capsys.readouterr().err
+
+
 def test_success_within_k_steps_counts_episodes_solved_by_step_k(tmp_path):
     from hacman_drake.learning.evaluate import success_within_steps, write_report
 

@@ -1,0 +1,70 @@
+"""obs.map_subsamples: the dense maps averaged over several learner subsamples of one observation."""
+
+import numpy as np
+import pytest
+
+from hacman_drake.learning.agents import make_agent, make_policy
+from hacman_drake.learning.configs import apply_overrides, named_config
+from hacman_drake.learning.observations import LEARNER_KEYS, stack, to_learner_obs
+
+from tests.learning.test_dense_map import _env_obs
+
+
+def test_the_first_subsample_is_the_one_drawn_without_the_option():
+    """So an eval with the option pairs episode by episode with one without it."""
+    obs = _env_obs(np.random.default_rng(1))
+    plain = named_config("cpu-small").obs
+    averaged = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4"]).obs
+    a = to_learner_obs(obs, plain, np.random.default_rng(5))
+    b = to_learner_obs(obs, averaged, np.random.default_rng(5))
+    for key in (*LEARNER_KEYS, "index"):
+        np.testing.assert_array_equal(a[key], b[key])
+    assert b["ensemble_points"].shape == (3, 64, 3) and b["ensemble_valid"].shape == (3, 64)
+    env_object = set(np.flatnonzero((obs["valid"] > 0.5) & (obs["object_mask"] > 0.5)))
+    draws = [a["index"]]
+    for m in range(3):  # each further draw: 32 of the env's object points, not the first's
+        on_object = b["ensemble_object_mask"][m] > 0.5
+        assert on_object.sum() == 32
+        points = b["ensemble_points"][m][on_object]
+        rows = [int(np.argmin(np.abs(obs["points"] - p).sum(1))) for p in points]
+        assert set(rows) <= env_object
+        draws.append(np.array(rows))
+    assert len({tuple(sorted(d[:32])) for d in draws}) == 4
+    assert "query_points" in b  # it scores every env object point, as obs.dense_map does
+
+
+def test_the_averaged_map_is_the_mean_of_each_subsamples_dense_map_and_the_policy_acts_on_its_argmax():
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3"])
+    dense = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"])
+    agent = make_agent(cfg, "cpu", seed=0)
+    obs_list = [_env_obs(np.random.default_rng(s)) for s in (1, 2)]
+    lobs = [to_learner_obs(o, cfg.obs, np.random.default_rng(7 + i)) for i, o in enumerate(obs_list)]
+    actions, extra = make_policy(agent, cfg).act(lobs, "greedy", np.random.default_rng(0))
+    one = make_policy(agent, dense)
+    for b, lo in enumerate(lobs):  # each subsample on its own, as a dense_map policy scores it
+        singles = [{**{k: lo[k] for k in ("index", *LEARNER_KEYS)}, **{k: lo[k] for k in lo if k.startswith("query")}}]
+        singles += [{**{k: lo["ensemble_" + k][m] for k in LEARNER_KEYS}, "index": lo["index"],
+                     **{k: lo[k] for k in lo if k.startswith("query")}} for m in range(2)]
+        q = np.stack([one._dense_values(stack([s]))[0][0] for s in singles])
+        motion = np.stack([one._dense_values(stack([s]))[1][0] for s in singles])
+        np.testing.assert_allclose(extra["q_map"][b], q.mean(0), rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(extra["motion_map"][b], motion.mean(0), rtol=1e-5, atol=1e-6)
+        valid = lo["query_valid"] > 0.5
+        j = int(np.argmax(np.where(valid, q.mean(0), -np.inf)))
+        assert actions[b]["point"] == lo["query_index"][j]
+        np.testing.assert_allclose(actions[b]["motion"], np.clip(motion.mean(0)[j], -1, 1), atol=1e-6)
+        assert not np.allclose(q[0], q[1])  # the subsamples do disagree: the mean is not one of them
+
+
+def test_decide_shows_the_averaged_map_at_every_env_object_point():
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4"])
+    decision = make_policy(make_agent(cfg, "cpu", seed=0), cfg, seed=3).decide(_env_obs(np.random.default_rng(1)))
+    cmap = decision.critic_map
+    assert len(cmap.q_k) == 113
+    assert cmap.q_k[cmap.chosen] == cmap.q_k.max()
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "1.5"])
+def test_a_map_subsamples_below_one_or_fractional_is_refused(value):
+    with pytest.raises(ValueError, match="obs.map_subsamples"):
+        apply_overrides(named_config("cpu-small"), [f"obs.map_subsamples={value}"])
