@@ -33,6 +33,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="first episode seed (episode i uses seed + i)")
     p.add_argument("--env-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="env override for both engines, e.g. scene_objects=5 for a cluttered bin (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="run the checkpoint's weights at another observation in both engines (the keys eval --set "
+                        "takes), e.g. obs.map_subsamples=32")
     p.add_argument("--out", type=out_dir, default=RUNS_DIR / "crosscheck",
                    help="report folder (default runs/crosscheck; the shipped one is models/crosscheck)")
     p.set_defaults(func=run)
@@ -49,10 +52,14 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         policy="checkpoint" if args.checkpoint else (args.policy or "scripted"),
         checkpoint=args.checkpoint,
+        observation=tuple(args.set),
         env_overrides=env_opts(args.env_opt),
         replays=not args.closed_loop_only,
         **({"replay_modes": tuple(args.replay_modes)} if args.replay_modes else {}),
     )
+    if config.observation and config.policy != "checkpoint":
+        print("crosscheck: --set applies to a --checkpoint policy", file=sys.stderr)
+        return 2
     if config.episodes < 1:
         print("crosscheck: --episodes must be at least 1", file=sys.stderr)
         return 2

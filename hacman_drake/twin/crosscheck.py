@@ -44,6 +44,7 @@ class CrosscheckConfig:
     seed: int = 0
     policy: str = "scripted"  # scripted | random | checkpoint
     checkpoint: str | None = None
+    observation: tuple[str, ...] = ()  # "KEY=VALUE" observation overrides of the checkpoint (eval --set)
     env_overrides: dict = dc.field(default_factory=dict)  # make_env overrides, e.g. scene_objects=5
     replays: bool = True  # False: closed loop only (no open-loop replays; ~4x cheaper)
     replay_modes: tuple[str, ...] = REPLAY_MODES
@@ -161,7 +162,7 @@ def make_policy(config: CrosscheckConfig) -> Policy:
             from hacman_drake.policy.checkpoint_policy import load_greedy_policy
         except ImportError as err:
             raise RuntimeError(f"checkpoint policies are not available in this build: {err}") from err
-        policy = load_greedy_policy(config.checkpoint)
+        policy = load_greedy_policy(config.checkpoint, observation=config.observation)
         if getattr(policy, "mode", "point") != "point":  # a baseline's action mode: the envs here take points
             raise ValueError(f"{config.checkpoint} is a baseline (action mode {policy.mode!r}); the cross-check "
                              "compares contact-point policies")
@@ -374,6 +375,7 @@ def write_report(result: CrosscheckResult, out_dir: Path, command: str) -> dict[
         "",
         f"Variant `{c.variant}`, object set `{c.object_set}`, policy `{c.policy}`"
         + (f" (`{c.checkpoint}`)" if c.checkpoint else "")
+        + "".join(f", `{o}`" for o in c.observation)
         + "".join(f", `{k}={v}`" for k, v in c.env_overrides.items())
         + f", {c.episodes} episodes, seeds {c.seed}..{c.seed + c.episodes - 1}. "
         "Same seed = same object, initial pose and goal in both engines.",

@@ -123,3 +123,20 @@ def test_resync_replays_pair_each_push_turn_over_in_both_engines(tmp_path):
     assert ("The same push from the same pose" in text) == turned
     with pytest.raises(ValueError, match="unknown"):
         CrosscheckConfig(replay_modes=("resync", "flip"))
+
+
+def test_crosscheck_runs_the_checkpoint_at_the_observation_it_is_given():
+    """`crosscheck --set obs.map_subsamples=4` acts on averaged maps in both engines (one policy)."""
+    from hacman_drake.twin import crosscheck
+
+    config = CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D), observation=("obs.map_subsamples=4",))
+    policy = crosscheck.make_policy(config)
+    assert policy.obs_cfg.map_subsamples == 4 and policy.obs_cfg.scores_env_points
+    assert crosscheck.make_policy(CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D))).obs_cfg.map_subsamples == 1
+
+
+def test_crosscheck_refuses_an_observation_without_a_checkpoint(tmp_path, capsys):
+    from hacman_drake.cli import main
+
+    assert main(["crosscheck", "--policy", "random", "--set", "obs.map_subsamples=4", "--out", str(tmp_path / "o")]) == 2
+    assert "--set applies to a --checkpoint" in capsys.readouterr().err
