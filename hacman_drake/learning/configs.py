@@ -109,6 +109,11 @@ class AlgoConfig:
     beta: float = 0.1  # location softmax temperature
     epsilon: float = 0.1  # epsilon-greedy over object points during exploration
     exploration_noise: float = 0.1  # Gaussian std on motion parameters while collecting
+    # Collecting only; not in the paper (1). The location softmax and the motion come from the mean
+    # of the maps of this many learner subsamples of the observation, scored at the stored
+    # subsample's own points (the stored action stays one of them): obs.map_subsamples for the
+    # behaviour policy (learning/README.md, "Averaged maps").
+    explore_map_subsamples: int = 1
     target_noise: float = 0.2  # TD3 target policy smoothing
     target_noise_clip: float = 0.5
     # Bounds of the return in env reward units (the paper's [-20, 0]: 100 steps of gamma's horizon at
@@ -253,6 +258,7 @@ class Config:
                     "obs.num_object_points": (o.num_object_points, 0),
                     "obs.num_background_points": (o.num_background_points, 0),
                     "obs.map_subsamples": (o.map_subsamples, 1),
+                    "algo.explore_map_subsamples": (a.explore_map_subsamples, 1),
                     "train.total_steps": (t.total_steps, 1), "train.num_workers": (t.num_workers, 1),
                     "train.buffer_size": (t.buffer_size, 1), "train.eval_every": (t.eval_every, 1),
                     "train.eval_episodes": (t.eval_episodes, 1), "train.checkpoint_every": (t.checkpoint_every, 1),
@@ -464,7 +470,7 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
                          "train.refill_transitions", "action", "obs.dense_map", "obs.map_subsamples",
-                         "algo.actor_preact_l2"})
+                         "algo.actor_preact_l2", "algo.explore_map_subsamples"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

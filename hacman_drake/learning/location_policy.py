@@ -49,7 +49,7 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
-        check_dense_map(agent.cfg, obs_cfg is not None and obs_cfg.scores_env_points)
+        check_dense_map(agent.cfg, (obs_cfg is not None and obs_cfg.scores_env_points) or algo.explore_map_subsamples > 1)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not
@@ -90,6 +90,10 @@ class HybridPolicy:
         elif dense:
             q, motion = self._dense_values(batch)
             cand = batch["query_valid"] > 0.5
+        elif "ensemble_points" in batch:  # algo.explore_map_subsamples: the mean maps at the set's own points
+            own = {"query_points": batch["points"], "query_flow": batch["flow"],
+                   "query_valid": ((batch["valid"] > 0.5) & (batch["object_mask"] > 0.5)).astype(np.float32)}
+            q, motion = self._dense_values({**batch, **own})
         else:
             obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
             q_t, m_t = self.agent.point_values(obs_t)
@@ -175,6 +179,7 @@ def _with_ensemble(batch: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         both = np.concatenate([batch[key][:, None], batch["ensemble_" + key]], 1)  # (B, M, size, ...)
         out[key] = both.reshape(b * (extra + 1), *both.shape[2:])
     for key in QUERY_KEYS:
-        out[key] = np.repeat(batch[key], extra + 1, axis=0)
+        if key in batch:  # query_index only where the queries are env points
+            out[key] = np.repeat(batch[key], extra + 1, axis=0)
     return out
 

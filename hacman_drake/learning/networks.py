@@ -152,7 +152,7 @@ def check_dense_map(cfg: Config, wanted: bool) -> None:
     when the policy is built: ignoring it would show a user the plain maps (or a baseline's one
     action) as dense ones."""
     if wanted and not dense_map_supported(cfg):
-        raise ValueError(f"obs.dense_map=true (and obs.map_subsamples > 1) needs HACMan's per-point maps with one primitive and the flow goal "
+        raise ValueError(f"obs.dense_map=true (and obs.map_subsamples, algo.explore_map_subsamples > 1) needs HACMan's per-point maps with one primitive and the flow goal "
                          f"encoding; config {cfg.name!r} (contact_mode={cfg.algo.contact_mode}, point_features="
                          f"{cfg.network.point_features}, actor_map={cfg.network.actor_map}, primitives="
                          f"{cfg.action.layout.num_primitives}, goal_encoding={cfg.obs.goal_encoding}) has none to "

@@ -47,17 +47,20 @@ def _subsample(obs: dict, valid: np.ndarray, obj: np.ndarray, cfg: ObsConfig,
     return out
 
 
-def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator,
+                   subsamples: int | None = None) -> dict[str, np.ndarray]:
     """Subsample object/background points; returns arrays + `index` (env index, -1 for padding).
 
-    With `cfg.map_subsamples` M > 1 the M - 1 further draws ride along as `ensemble_*` arrays
-    (M - 1, size, ...), drawn after the first, so the first is the one drawn without the option.
+    With M = `subsamples` (default `cfg.map_subsamples`) > 1 the M - 1 further draws ride along
+    as `ensemble_*` arrays (M - 1, size, ...), drawn after the first, so the first is the one drawn
+    without them. Collection passes algo.explore_map_subsamples here.
     """
     valid = np.asarray(obs["valid"]) > 0.5
     obj = valid & (np.asarray(obs["object_mask"]) > 0.5)
     out = _subsample(obs, valid, obj, cfg, rng)
-    if cfg.map_subsamples > 1:  # acting only: the maps are averaged over these and the first
-        more = [_subsample(obs, valid, obj, cfg, rng) for _ in range(cfg.map_subsamples - 1)]
+    m = cfg.map_subsamples if subsamples is None else subsamples
+    if m > 1:  # acting only: the maps are averaged over these and the first
+        more = [_subsample(obs, valid, obj, cfg, rng) for _ in range(m - 1)]
         for key in LEARNER_KEYS:
             out["ensemble_" + key] = np.stack([m[key] for m in more])
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)

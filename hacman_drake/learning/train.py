@@ -239,7 +239,8 @@ class Trainer:
     def _learner_obs(self, env_obs: list[dict]) -> list[dict]:
         """Learner observations; each goes through buffer.add_obs before the policy sees it, which
         stores it, computes its FPS plan and gives it the stored values (what replay will see)."""
-        return [to_learner_obs(o, self.cfg.obs, self.rng) for o in env_obs]
+        m = self.cfg.algo.explore_map_subsamples  # further subsamples ride along for acting, not stored
+        return [to_learner_obs(o, self.cfg.obs, self.rng, subsamples=m) for o in env_obs]
 
     # ------------------------------------------------------------------ persistence
     def _state(self) -> dict:

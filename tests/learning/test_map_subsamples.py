@@ -68,3 +68,52 @@ def test_decide_shows_the_averaged_map_at_every_env_object_point():
 def test_a_map_subsamples_below_one_or_fractional_is_refused(value):
     with pytest.raises(ValueError, match="obs.map_subsamples"):
         apply_overrides(named_config("cpu-small"), [f"obs.map_subsamples={value}"])
+
+
+def test_collection_explores_on_the_mean_map_at_the_stored_subsamples_own_points():
+    """algo.explore_map_subsamples: the stored observation is the first subsample, the chosen point
+    one of its own object points, and the map the softmax draws from the mean over subsamples."""
+    cfg = apply_overrides(named_config("cpu-small"), ["algo.explore_map_subsamples=3"])
+    agent = make_agent(cfg, "cpu", seed=0)
+    policy = make_policy(agent, cfg)
+    obs = _env_obs(np.random.default_rng(1))
+    lo = to_learner_obs(obs, cfg.obs, np.random.default_rng(5), subsamples=3)
+    plain = to_learner_obs(obs, cfg.obs, np.random.default_rng(5))
+    np.testing.assert_array_equal(lo["index"], plain["index"])
+    assert "query_points" not in lo and lo["ensemble_points"].shape[0] == 2
+    actions, extra = policy.act([lo], "explore", np.random.default_rng(0))
+    k = int(extra["learner_point"][0])
+    assert lo["object_mask"][k] > 0.5 and actions[0]["point"] == lo["index"][k]
+    own = (lo["valid"] > 0.5) & (lo["object_mask"] > 0.5)
+    # the mean of each subsample's map at the first subsample's points (as queries)
+    dense = make_policy(agent, apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"]))
+    query = {"query_points": lo["points"], "query_flow": lo["flow"], "query_valid": own.astype(np.float32)}
+    rows = [{k2: lo[k2] for k2 in LEARNER_KEYS}] + [{k2: lo["ensemble_" + k2][m] for k2 in LEARNER_KEYS} for m in range(2)]
+    q = np.stack([dense._dense_values(stack([{**r, **query}]))[0][0] for r in rows]).mean(0)
+    np.testing.assert_allclose(extra["q_map"][0][own], q[own], rtol=1e-5, atol=1e-6)
+    # the plain map at its own points is the first row's: the average differs from it
+    _, plain_extra = policy.act([plain], "greedy", np.random.default_rng(0))
+    assert not np.allclose(plain_extra["q_map"][0][own], q[own])
+
+
+def test_a_baseline_refuses_explore_map_subsamples():
+    from hacman_drake.learning.configs import ABLATIONS
+
+    cfg = apply_overrides(named_config("cpu-small"), [*ABLATIONS["regress-location"], "algo.explore_map_subsamples=2"])
+    with pytest.raises(ValueError, match="per-point maps"):
+        make_policy(make_agent(cfg, "cpu", seed=0), cfg)
+
+
+def test_a_run_explores_on_averaged_maps_and_stores_the_first_subsample(tmp_path):
+    from hacman_drake.learning.train import RunOptions, Trainer
+
+    cfg = apply_overrides(named_config("cpu-small"), ["algo.explore_map_subsamples=3", "algo.initial_steps=0",
+                                                      "train.buffer_size=200", "train.eval_every=1000",
+                                                      "obs.num_object_points=8", "obs.num_background_points=8"])
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "run", total_steps=12, num_workers=2,
+                      processes=False, progress=False, tensorboard=False)
+    trainer = Trainer(cfg, opts)
+    trainer.run()
+    assert trainer.env_steps == 12 and len(trainer.buffer) == 12
+    batch = trainer.buffer.sample(6, np.random.default_rng(0))
+    assert batch["obs"]["points"].shape[1] == 16  # the one stored subsample, not the ride-alongs
