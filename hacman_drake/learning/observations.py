@@ -62,7 +62,7 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator,
     if m > 1:  # acting only: the maps are averaged over these and the first
         more = [_subsample(obs, valid, obj, cfg, rng) for _ in range(m - 1)]
         for key in LEARNER_KEYS:
-            out["ensemble_" + key] = np.stack([m[key] for m in more])
+            out["ensemble_" + key] = np.stack([draw[key] for draw in more])
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
     if cfg.scores_env_points:  # every env object point, scored beside the subsample
