@@ -86,7 +86,8 @@ def add_parser(subparsers) -> None:
     e.add_argument("--in-process", action="store_true")
     e.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="run the weights at another observation: point counts or sampling plan "
-                        "(obs.num_object_points, network.backbone.sa1_ratio, ...); the results folder says so")
+                        "(obs.num_object_points, network.backbone.sa1_ratio, ...), or act on the mean of several "
+                        "subsamples' maps (obs.map_subsamples=32); the results folder says so")
     e.set_defaults(func=run_eval)
 
     c = subparsers.add_parser("compare", help="compare two evals of the same episodes (same --seed, --episodes "

@@ -36,7 +36,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="run the checkpoint's weights at another observation (the keys eval --set takes), e.g. "
                         "obs.num_object_points=400; obs.dense_map=true|false scores every observed object point "
-                        "with the learner's subsample as context (on by default for a learner that subsamples)")
+                        "with the learner's subsample as context (on by default for a learner that subsamples); "
+                        "obs.map_subsamples=32 acts on, and shows, the mean of 32 subsamples' maps")
     p.set_defaults(func=run_command)
 
 
