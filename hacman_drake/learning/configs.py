@@ -80,13 +80,17 @@ class ObsConfig:
     # which it implies) are averaged over this many learner subsamples of the observation, the first
     # the one drawn without the option. The critic was trained on random subsamples, so one map's
     # argmax picks the point its subsample overrates; the average ranks by E[Q] over subsamples
-    # (learning/README.md, "Averaged maps"). 1 = the paper's one map.
+    # (learning/README.md, "Averaged maps"). 1 = the paper's one map. It helps the cube 6D policies
+    # and hurts the planar cpu-small one, whose maps outside its subsample mislead it: there
+    # map_points "subsample" averages at the first subsample's own object points instead.
     map_subsamples: int = 1
+    map_points: str = "env"  # where map_subsamples > 1 averages: "env" (every env object point) or "subsample"
 
     @property
     def scores_env_points(self) -> bool:
-        """Whether the maps are evaluated at every env object point (dense_map or map_subsamples > 1)."""
-        return self.dense_map or self.map_subsamples > 1
+        """Whether the maps are evaluated at every env object point (dense_map, or map_subsamples > 1
+        averaging at the env's points)."""
+        return self.dense_map or (self.map_subsamples > 1 and self.map_points == "env")
 
 
 @dataclass
@@ -220,6 +224,8 @@ class Config:
                              f"got {self.network.point_features!r}")
         if o.goal_encoding not in ("flow", "goal_pc", "goal_transform"):
             raise ValueError(f"obs.goal_encoding must be flow, goal_pc or goal_transform, got {o.goal_encoding!r}")
+        if o.map_points not in ("env", "subsample"):
+            raise ValueError(f"obs.map_points must be 'env' or 'subsample', got {o.map_points!r}")
         if a.contact_mode not in ("point", "regress", "none"):
             raise ValueError(f"algo.contact_mode must be point, regress or none, got {a.contact_mode!r}")
         if o.input not in ("points", "state"):
@@ -436,7 +442,7 @@ def same_learning(a: Config, b: Config) -> bool:
 # value run under another, so `train --init-from` may change them (a fine-tune at a denser
 # observation); a replay buffer may not follow, its observations and stored FPS plan are sized by them.
 OBSERVATION_KEYS = ("obs.num_object_points", "obs.num_background_points", "obs.dense_map", "obs.map_subsamples",
-                    "network.precision",
+                    "obs.map_points", "network.precision",
                     *(f"network.backbone.{k}" for k in ("sa1_ratio", "sa1_radius", "sa2_ratio", "sa2_radius",
                                                          "max_neighbors", "interp_k")))
 
@@ -469,7 +475,7 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 # absent action = HACMan's push with 3-D motion at a point
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
-                         "train.refill_transitions", "action", "obs.dense_map", "obs.map_subsamples",
+                         "train.refill_transitions", "action", "obs.dense_map", "obs.map_subsamples", "obs.map_points",
                          "algo.actor_preact_l2", "algo.explore_map_subsamples"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}

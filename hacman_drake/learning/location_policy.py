@@ -49,7 +49,8 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
-        check_dense_map(agent.cfg, (obs_cfg is not None and obs_cfg.scores_env_points) or algo.explore_map_subsamples > 1)
+        wanted = obs_cfg is not None and (obs_cfg.scores_env_points or obs_cfg.map_subsamples > 1)
+        check_dense_map(agent.cfg, wanted or algo.explore_map_subsamples > 1)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not
@@ -90,7 +91,7 @@ class HybridPolicy:
         elif dense:
             q, motion = self._dense_values(batch)
             cand = batch["query_valid"] > 0.5
-        elif "ensemble_points" in batch:  # algo.explore_map_subsamples: the mean maps at the set's own points
+        elif "ensemble_points" in batch:  # the mean maps at the set's own points (explore_map_subsamples, map_points subsample)
             own = {"query_points": batch["points"], "query_flow": batch["flow"],
                    "query_valid": ((batch["valid"] > 0.5) & (batch["object_mask"] > 0.5)).astype(np.float32)}
             q, motion = self._dense_values({**batch, **own})

@@ -117,3 +117,26 @@ def test_a_run_explores_on_averaged_maps_and_stores_the_first_subsample(tmp_path
     assert trainer.env_steps == 12 and len(trainer.buffer) == 12
     batch = trainer.buffer.sample(6, np.random.default_rng(0))
     assert batch["obs"]["points"].shape[1] == 16  # the one stored subsample, not the ride-alongs
+
+
+def test_map_points_subsample_averages_at_the_first_subsamples_own_points():
+    """obs.map_points=subsample: no env-point queries; the chosen point is one of the first
+    subsample's, by the mean of the subsamples' maps there (what collection does)."""
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3", "obs.map_points=subsample"])
+    assert not cfg.obs.scores_env_points
+    agent = make_agent(cfg, "cpu", seed=0)
+    obs = _env_obs(np.random.default_rng(1))
+    lo = to_learner_obs(obs, cfg.obs, np.random.default_rng(5))
+    assert "query_points" not in lo and lo["ensemble_points"].shape[0] == 2
+    actions, extra = make_policy(agent, cfg).act([lo], "greedy", np.random.default_rng(0))
+    k = int(extra["learner_point"][0])
+    own = (lo["valid"] > 0.5) & (lo["object_mask"] > 0.5)
+    assert own[k] and actions[0]["point"] == lo["index"][k]
+    assert extra["q_map"][0][k] == extra["q_map"][0][own].max()
+    collect = apply_overrides(named_config("cpu-small"), ["algo.explore_map_subsamples=3"])
+    _, same = make_policy(agent, collect).act([lo], "greedy", np.random.default_rng(0))
+    np.testing.assert_allclose(same["q_map"][0][own], extra["q_map"][0][own])
+    decision = make_policy(agent, cfg, seed=3).decide(obs)
+    assert len(decision.critic_map.q_k) == 64  # the subsample's points, as a plain policy shows
+    with pytest.raises(ValueError, match="obs.map_points"):
+        apply_overrides(named_config("cpu-small"), ["obs.map_points=everywhere"])
