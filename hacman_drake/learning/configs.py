@@ -80,9 +80,10 @@ class ObsConfig:
     # which it implies) are averaged over this many learner subsamples of the observation, the first
     # the one drawn without the option. The critic was trained on random subsamples, so one map's
     # argmax picks the point its subsample overrates; the average ranks by E[Q] over subsamples
-    # (learning/README.md, "Averaged maps"). 1 = the paper's one map. It helps the cube 6D policies
-    # and hurts the planar cpu-small one, whose maps outside its subsample mislead it: there
-    # map_points "subsample" averages at the first subsample's own object points instead.
+    # (learning/README.md, "Averaged maps"). 1 = the paper's one map. At the env's points it helps
+    # the cube 6D policies and hurts the planar cpu-small one, whose maps outside its subsample
+    # mislead it; map_points "subsample" (the first subsample's own object points, no dense
+    # scoring) helps all three.
     map_subsamples: int = 1
     map_points: str = "env"  # where map_subsamples > 1 averages: "env" (every env object point) or "subsample"
 
