@@ -93,6 +93,12 @@ class ObsConfig:
         averaging at the env's points)."""
         return self.dense_map or (self.map_subsamples > 1 and self.map_points == "env")
 
+    @property
+    def acting_only(self) -> bool:
+        """Whether an acting-only option is on (dense_map, map_subsamples > 1): it needs per-point
+        maps, and training refuses it."""
+        return self.dense_map or self.map_subsamples > 1
+
 
 @dataclass
 class AlgoConfig:

@@ -29,7 +29,7 @@ class ContinuousPolicy:
         self.mode = env_action_mode(cfg)
         self.layout = cfg.action.layout  # the push's options its motion follows
         self._rng = np.random.default_rng(seed)
-        check_dense_map(cfg, cfg.obs.scores_env_points or cfg.obs.map_subsamples > 1 or cfg.algo.explore_map_subsamples > 1)
+        check_dense_map(cfg, cfg.obs.acting_only or cfg.algo.explore_map_subsamples > 1)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling (as HybridPolicy.reset): an episode's decisions depend on its seed alone."""

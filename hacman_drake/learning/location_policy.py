@@ -49,8 +49,7 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
-        wanted = obs_cfg is not None and (obs_cfg.scores_env_points or obs_cfg.map_subsamples > 1)
-        check_dense_map(agent.cfg, wanted or algo.explore_map_subsamples > 1)
+        check_dense_map(agent.cfg, (obs_cfg is not None and obs_cfg.acting_only) or algo.explore_map_subsamples > 1)
 
     def reset(self, seed: int) -> None:
         """Reseed decide()'s subsampling: an episode's decisions then depend on its seed alone, not

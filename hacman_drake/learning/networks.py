@@ -148,12 +148,13 @@ def dense_map_supported(cfg: Config) -> bool:
 
 
 def check_dense_map(cfg: Config, wanted: bool) -> None:
-    """Refuse `obs.dense_map` or `obs.map_subsamples` (wanted) where the networks of `cfg` have no per-point map to score,
-    when the policy is built: ignoring it would show a user the plain maps (or a baseline's one
-    action) as dense ones."""
+    """Refuse `obs.dense_map`, `obs.map_subsamples` or `algo.explore_map_subsamples` (wanted) where
+    the networks of `cfg` have no per-point map to score, when the policy is built: ignoring it
+    would show a user the plain maps (or a baseline's one action) as dense ones."""
     if wanted and not dense_map_supported(cfg):
-        raise ValueError(f"obs.dense_map=true (and obs.map_subsamples, algo.explore_map_subsamples > 1) needs HACMan's per-point maps with one primitive and the flow goal "
-                         f"encoding; config {cfg.name!r} (contact_mode={cfg.algo.contact_mode}, point_features="
+        raise ValueError(f"obs.dense_map=true (and obs.map_subsamples, algo.explore_map_subsamples > 1) needs "
+                         f"HACMan's per-point maps with one primitive and the flow goal encoding; config "
+                         f"{cfg.name!r} (contact_mode={cfg.algo.contact_mode}, point_features="
                          f"{cfg.network.point_features}, actor_map={cfg.network.actor_map}, primitives="
                          f"{cfg.action.layout.num_primitives}, goal_encoding={cfg.obs.goal_encoding}) has none to "
                          f"score: drop the override")

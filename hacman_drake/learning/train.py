@@ -192,7 +192,7 @@ class Trainer:
         self.num_envs = cfg.train.num_workers if opts.num_workers is None else opts.num_workers
         if self.total_steps < 1 or self.num_envs < 1:
             raise ValueError(f"need total_steps >= 1 and num_workers >= 1, got {self.total_steps} and {self.num_envs}")
-        if cfg.obs.scores_env_points or cfg.obs.map_subsamples > 1:
+        if cfg.obs.acting_only:
             raise ValueError("obs.dense_map and obs.map_subsamples are for acting (eval, run): training stores "
                              "and updates on the subsample")
         self.collector_factory = collector_factory or make_collector
