@@ -125,6 +125,16 @@ class AlgoConfig:
     # subsample's own points (the stored action stays one of them): obs.map_subsamples for the
     # behaviour policy (learning/README.md, "Averaged maps").
     explore_map_subsamples: int = 1
+    # Replay only; not in the paper (False). The buffer stores the env's whole observation (every
+    # point, ~1 GB for 200k transitions at 800 points) and each update draws a fresh learner
+    # subsample of each replayed s (keeping the chosen point) and s', as DrQ shifts its images:
+    # the critic then fits Q averaged over subsamples, the quantity obs.map_subsamples acts on,
+    # instead of chasing one draw's noise (learning/README.md, "Averaged maps"). The FPS plan is
+    # computed per update on the subsample.
+    replay_resample: bool = False
+    # With replay_resample: the TD target is the mean of this many targets, each on a fresh
+    # subsample of s' (DrQ's K); 1 = one subsample.
+    target_subsamples: int = 1
     target_noise: float = 0.2  # TD3 target policy smoothing
     target_noise_clip: float = 0.5
     # Bounds of the return in env reward units (the paper's [-20, 0]: 100 steps of gamma's horizon at
@@ -245,6 +255,14 @@ class Config:
                                           or a.location_policy != "softmax"):
             raise ValueError(f"algo.contact_mode={a.contact_mode!r} is a baseline of its own; it does not combine "
                              "with the goal-encoding, actor-map, point-feature or location-policy ablations")
+        if not isinstance(a.replay_resample, bool):
+            raise ValueError(f"algo.replay_resample must be true or false, got {a.replay_resample!r}")
+        if a.replay_resample and (a.contact_mode != "point" or o.input != "points" or o.num_object_points <= 0):
+            raise ValueError("algo.replay_resample redraws HACMan's learner subsample of a stored point cloud: it "
+                             "needs algo.contact_mode=point, obs.input=points and obs.num_object_points > 0")
+        if isinstance(a.target_subsamples, int) and a.target_subsamples > 1 and not a.replay_resample:
+            raise ValueError("algo.target_subsamples > 1 averages targets over fresh subsamples of s': it needs "
+                             "algo.replay_resample=true")
         if a.ee_distance_weight != 0.0 and a.contact_mode != "none":
             raise ValueError("algo.ee_distance_weight applies to contact_mode 'none' only (App. B)")
         if not 0.0 <= a.gamma <= 1.0 or a.beta <= 0 or not 0.0 <= a.epsilon <= 1.0:
@@ -272,6 +290,7 @@ class Config:
                     "obs.num_background_points": (o.num_background_points, 0),
                     "obs.map_subsamples": (o.map_subsamples, 1),
                     "algo.explore_map_subsamples": (a.explore_map_subsamples, 1),
+                    "algo.target_subsamples": (a.target_subsamples, 1),
                     "train.total_steps": (t.total_steps, 1), "train.num_workers": (t.num_workers, 1),
                     "train.buffer_size": (t.buffer_size, 1), "train.eval_every": (t.eval_every, 1),
                     "train.eval_episodes": (t.eval_episodes, 1), "train.checkpoint_every": (t.checkpoint_every, 1),
@@ -483,7 +502,8 @@ def changed_values(a: Config, b: Config, sections: tuple[str, ...] = ()) -> dict
 ADDED_LATER = frozenset({"train.overlap_collection", "train.compile", "network.precision", "network.point_features",
                          "obs.input", "algo.ee_distance_weight", "algo.target_update_every", "algo.actor_warmup_updates",
                          "train.refill_transitions", "action", "obs.dense_map", "obs.map_subsamples", "obs.map_points",
-                         "algo.actor_preact_l2", "algo.explore_map_subsamples"})
+                         "algo.actor_preact_l2", "algo.explore_map_subsamples",
+                         "algo.replay_resample", "algo.target_subsamples"})
 # ... and the value an absent key stands for, where it is not today's default
 LEGACY_VALUES = {"train.overlap_collection": False}
 

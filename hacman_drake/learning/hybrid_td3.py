@@ -73,7 +73,7 @@ def with_preact_penalty(loss: torch.Tensor, z: torch.Tensor, mask: torch.Tensor 
 @dataclass
 class Batch:
     obs: ObsBatch
-    next_obs: ObsBatch
+    next_obs: ObsBatch  # B rows, or K * B (copy-major) with algo.target_subsamples = K
     point_b: torch.Tensor  # long, index into the learner's points
     motion_b3: torch.Tensor
     reward_b: torch.Tensor
@@ -159,8 +159,12 @@ class HybridTD3:
         q1n, q2n = self.critic_target.q(self.critic_target.features(nxt.x_bnc, nxt.plan), m_next)
         q1n, cand_next = self._flat(q1n, nxt)
         q2n, _ = self._flat(q2n, nxt)
-        return hybrid_target(q1n, q2n, cand_next, batch.reward_b, batch.terminated_b,
+        # algo.target_subsamples = K: next_obs holds K subsamples of each s' (copy-major, K * B rows)
+        b = batch.reward_b.shape[0]
+        k = q1n.shape[0] // b
+        y_kb = hybrid_target(q1n, q2n, cand_next, batch.reward_b.repeat(k), batch.terminated_b.repeat(k),
                              a.gamma, a.beta, a.target_clamp, a.location_policy)
+        return y_kb.view(k, b).mean(0)
 
     def _critic_q(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         # Q(s, a) is only needed at the chosen point: the last FP layer runs on that point alone

@@ -91,6 +91,67 @@ def stack(obs_list: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {k: np.stack([o[k] for o in obs_list]) for k in keys}
 
 
+def full_obs_config(cfg: ObsConfig) -> ObsConfig:
+    """The ObsConfig that keeps every env point (what a replay_resample buffer stores)."""
+    import dataclasses
+
+    return dataclasses.replace(cfg, num_object_points=0, num_background_points=0, dense_map=False,
+                               map_subsamples=1)
+
+
+def _draw(keys_bn: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The k smallest finite keys per row: (indices (B, k), whether each is a real pick (B, k)),
+    picks in index order first, padding (inf keys) after."""
+    b, n = keys_bn.shape
+    if k < n:
+        idx = np.argpartition(keys_bn, k - 1, axis=1)[:, :k]
+    else:
+        idx = np.broadcast_to(np.arange(n), (b, n)).copy()
+    real = np.isfinite(np.take_along_axis(keys_bn, idx, 1))
+    order = np.argsort(np.where(real, idx, n + idx), axis=1, kind="stable")
+    idx, real = np.take_along_axis(idx, order, 1), np.take_along_axis(real, order, 1)
+    if k > n:  # fewer points than slots: pad
+        idx = np.concatenate([idx, np.zeros((b, k - n), idx.dtype)], 1)
+        real = np.concatenate([real, np.zeros((b, k - n), bool)], 1)
+    return idx, real
+
+
+def resample_batch(obs: dict[str, np.ndarray], cfg: ObsConfig, rng: np.random.Generator,
+                   keep_b: np.ndarray | None = None) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+    """A fresh learner subsample of each of a batch of full observations (B, N, ...), as
+    `to_learner_obs` draws one when acting: `cfg.num_object_points` object and
+    `cfg.num_background_points` other valid points, uniformly without replacement, padded with
+    valid=0. keep_b (B,) are full indices that must be drawn (the chosen contact points); returns
+    their positions in the subsample. algo.replay_resample: each update sees new subsamples of the
+    stored observations, so the critic learns Q over subsamples rather than one draw's."""
+    valid = obs["valid"] > 0.5
+    obj = valid & (obs["object_mask"] > 0.5)
+    keys = rng.random(valid.shape)
+    obj_keys = np.where(obj, keys, np.inf)
+    rows = np.arange(len(valid))
+    if keep_b is not None:
+        if not obj[rows, keep_b].all():
+            raise ValueError("a kept point is not a valid object point of its observation")
+        obj_keys[rows, keep_b] = -1.0
+    io, ro = _draw(obj_keys, cfg.num_object_points)
+    ib, rb = _draw(np.where(valid & ~obj, keys, np.inf), cfg.num_background_points)
+    idx, real = np.concatenate([io, ib], 1), np.concatenate([ro, rb], 1)
+    take = lambda a: np.take_along_axis(a, idx.reshape(idx.shape + (1,) * (a.ndim - 2)), 1)  # noqa: E731
+    r = real.astype(np.float32)
+    out = {"points": take(obs["points"]).astype(np.float16).astype(np.float32) * r[..., None],
+           "flow": take(obs["flow"]).astype(np.float16).astype(np.float32) * r[..., None],
+           "object_mask": take(obs["object_mask"]).astype(np.float32) * r, "valid": r}
+    if "primitive_valid" in obs:
+        out["primitive_valid"] = take(obs["primitive_valid"]).astype(np.float32) * r[..., None]
+    pos = None if keep_b is None else np.argmax(io == keep_b[:, None], axis=1)
+    return out, pos
+
+
+def tile_obs(obs: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
+    """k copies of a batch, copy-major (row j * B + b is copy j of sample b)."""
+    return {key: np.concatenate([v] * k) for key, v in obs.items()}
+
+
 FPS_KEYS = ("fps1", "fps2")
 QUERY_KEYS = ("query_points", "query_flow", "query_valid", "query_index")  # obs.dense_map
 ENSEMBLE_KEYS = tuple("ensemble_" + k for k in LEARNER_KEYS)  # obs.map_subsamples

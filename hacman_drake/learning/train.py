@@ -39,7 +39,7 @@ from hacman_drake.learning.hardware import describe, resolve_compile, warn_if_em
 from hacman_drake.learning.hybrid_td3 import SATURATED_PREACT, Batch
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning import neighbours_cpu
-from hacman_drake.learning.observations import to_learner_obs
+from hacman_drake.learning.observations import full_obs_config, resample_batch, tile_obs, to_learner_obs
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
 
@@ -109,8 +109,8 @@ class _Rollout:
     handles: list[int]
     returns: list[float]
 
-    def restart(self, i: int, lobs: dict, buffer: ReplayBuffer) -> None:
-        self.lobs[i], self.handles[i], self.returns[i] = lobs, buffer.add_obs(lobs), 0.0
+    def restart(self, i: int, entered: tuple[dict, tuple[int, int]]) -> None:
+        (self.lobs[i], self.handles[i]), self.returns[i] = entered, 0.0
 
 
 class RunLog:
@@ -163,6 +163,14 @@ def _truncate_csv(path: Path, max_step: int) -> None:
     os.replace(tmp, path)
 
 
+def resample_sample(s: dict, cfg: Config, rng: np.random.Generator) -> dict:
+    """algo.replay_resample: a sample of full stored observations -> fresh learner subsamples of s
+    (the chosen point kept, `point` remapped into it) and of s' (algo.target_subsamples of each)."""
+    obs, point = resample_batch(s["obs"], cfg.obs, rng, keep_b=s["point"])
+    nxt, _ = resample_batch(tile_obs(s["next_obs"], cfg.algo.target_subsamples), cfg.obs, rng)
+    return {**s, "obs": obs, "next_obs": nxt, "point": point}
+
+
 def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
     if cfg.algo.contact_mode != "point":  # the baselines' global-feature learner
         from hacman_drake.learning.continuous_td3 import to_batch
@@ -209,7 +217,8 @@ class Trainer:
         self.env_options = env_options(cfg, opts.env_overrides)  # + the baseline's action mode
         n_pts = cfg.obs.num_object_points + cfg.obs.num_background_points
         self.rng = np.random.default_rng(opts.seed)
-        self.buffer = self._new_buffer(n_pts) if n_pts > 0 else None
+        # replay_resample stores the env's whole observation: sized at the first one
+        self.buffer = self._new_buffer(n_pts) if n_pts > 0 and not cfg.algo.replay_resample else None
         self.env_steps = self.episodes = self.env_errors = 0
         self.update_credit = 0.0
         self.refill_target = 0  # buffer size the updates wait for (a buffer-less resume or init)
@@ -232,15 +241,43 @@ class Trainer:
         """Only a Ray run passes `ray_address`, so custom collector factories keep their signature."""
         return {} if self.opts.ray_address is None else {"ray_address": self.opts.ray_address}
 
+    def _buffer_backbone(self):
+        """The backbone whose FPS plan the buffer stores: none with replay_resample (the plan is
+        computed per update, on each fresh subsample)."""
+        return None if self.cfg.algo.replay_resample else self.cfg.network.backbone
+
     def _new_buffer(self, n_pts: int) -> ReplayBuffer:
-        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, backbone=self.cfg.network.backbone,
+        return ReplayBuffer(self.cfg.train.buffer_size, n_pts, backbone=self._buffer_backbone(),
                             **buffer_dims(self.cfg))
 
-    def _learner_obs(self, env_obs: list[dict]) -> list[dict]:
-        """Learner observations; each goes through buffer.add_obs before the policy sees it, which
-        stores it, computes its FPS plan and gives it the stored values (what replay will see)."""
-        m = self.cfg.algo.explore_map_subsamples  # further subsamples ride along for acting, not stored
-        return [to_learner_obs(o, self.cfg.obs, self.rng, subsamples=m) for o in env_obs]
+    def _load_buffer(self, path: Path) -> ReplayBuffer:
+        """A saved buffer this config can replay (ValueError otherwise): one of learner subsamples
+        with their FPS plans, or with replay_resample one of whole observations."""
+        buf = ReplayBuffer.load(str(path), backbone=self._buffer_backbone())
+        if self.cfg.algo.replay_resample and buf.fps_sizes != (0, 0):
+            raise ValueError(f"{path} holds learner subsamples ({buf.n} points with FPS plans); "
+                             "algo.replay_resample needs a buffer of whole env observations")
+        return buf
+
+    def _enter(self, env_obs: dict) -> tuple[dict, tuple[int, int]]:
+        """One env observation into the buffer; returns the learner observation the policy acts on
+        (the stored values, what replay will see) and its buffer handle.
+
+        The buffer stores the learner subsample with its FPS plan, or with algo.replay_resample the
+        whole observation, which the policy then acts on a subsample of (its `index` is the env's,
+        the same as the stored observation's). Further subsamples for algo.explore_map_subsamples
+        ride along for acting and are not stored."""
+        m = self.cfg.algo.explore_map_subsamples
+        if not self.cfg.algo.replay_resample:
+            lobs = to_learner_obs(env_obs, self.cfg.obs, self.rng, subsamples=m)
+            if self.buffer is None:  # num_object_points=0: keep the env's own point count
+                self.buffer = self._new_buffer(len(lobs["valid"]))
+            return lobs, self.buffer.add_obs(lobs)
+        full = to_learner_obs(env_obs, full_obs_config(self.cfg.obs), self.rng)
+        if self.buffer is None:
+            self.buffer = self._new_buffer(len(full["valid"]))
+        handle = self.buffer.add_obs(full)  # full's points and flow become the stored values
+        return to_learner_obs(full, self.cfg.obs, self.rng, subsamples=m), handle
 
     # ------------------------------------------------------------------ persistence
     def _state(self) -> dict:
@@ -301,7 +338,7 @@ class Trainer:
         self.init_record = st.get("init_from") or None
         if (folder / "buffer.npz").exists():
             try:
-                self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"), backbone=self.cfg.network.backbone)
+                self.buffer = self._load_buffer(folder / "buffer.npz")
             except ValueError as err:  # a buffer of an older layout
                 print(f"note: {err}; resuming with an empty replay buffer")
         else:
@@ -337,7 +374,7 @@ class Trainer:
             if not (folder / "buffer.npz").exists():
                 raise ckpt.CheckpointError(f"--init-buffer: {folder} has no replay buffer (buffer.npz)")
             try:
-                self.buffer = ReplayBuffer.load(str(folder / "buffer.npz"), backbone=self.cfg.network.backbone)
+                self.buffer = self._load_buffer(folder / "buffer.npz")
             except ValueError as err:
                 raise ckpt.CheckpointError(f"--init-buffer: {err}") from err
             loaded = len(self.buffer)
@@ -396,10 +433,8 @@ class Trainer:
 
     # -- collect ----------------------------------------------------------------------------------
     def _start_rollout(self, collector: Collector) -> "_Rollout":
-        lobs = self._learner_obs(collector.reset())
-        if self.buffer is None:  # num_object_points=0: keep the env's own point count
-            self.buffer = self._new_buffer(len(lobs[0]["valid"]))
-        return _Rollout(lobs, [self.buffer.add_obs(o) for o in lobs], [0.0] * self.num_envs)
+        entered = [self._enter(o) for o in collector.reset()]
+        return _Rollout([e[0] for e in entered], [e[1] for e in entered], [0.0] * self.num_envs)
 
     def collect_and_update(self, collector: Collector) -> None:
         """One action per env, its transitions into the buffer, and the updates they earn.
@@ -436,11 +471,13 @@ class Trainer:
                 self.env_errors += 1
                 with (self.out / "env_errors.log").open("a") as f:
                     f.write(f"step {self.env_steps} env {i}:\n{res.error}\n")
-                ro.restart(i, self._learner_obs([res.reset_obs])[0], self.buffer)
+                ro.restart(i, self._enter(res.reset_obs))
                 continue
-            nxt = self._learner_obs([res.obs])[0]
-            nh = self.buffer.add_obs(nxt)
-            self.buffer.add(ro.handles[i], int(extra["learner_point"][i]), stored_action(actions, extra, i),
+            nxt, nh = self._enter(res.obs)
+            point = int(extra["learner_point"][i])
+            if self.cfg.algo.replay_resample:  # the stored observation is the whole one
+                point = int(ro.lobs[i]["index"][point])
+            self.buffer.add(ro.handles[i], point, stored_action(actions, extra, i),
                             scale * res.reward, res.terminated, nh, actions[i].get("primitive", 0))
             self.env_steps += 1
             stored += 1
@@ -450,7 +487,7 @@ class Trainer:
                 self.recent = (self.recent + [{"success": bool(res.info.get("success", False)),
                                                "return": ro.returns[i],
                                                "goal_distance": float(res.info.get("goal_distance", np.nan))}])[-100:]
-                ro.restart(i, self._learner_obs([res.reset_obs])[0], self.buffer)
+                ro.restart(i, self._enter(res.reset_obs))
             else:
                 ro.lobs[i], ro.handles[i] = nxt, nh
         return stored
@@ -524,7 +561,10 @@ class Trainer:
         done = 0
         while self.update_credit >= 1.0:
             self.update_credit -= 1.0
-            m = self.agent.update(batch_to_tensors(self.buffer.sample(a.batch_size, self.rng), self.cfg, self.device))
+            s = self.buffer.sample(a.batch_size, self.rng)
+            if a.replay_resample:
+                s = resample_sample(s, self.cfg, self.rng)
+            m = self.agent.update(batch_to_tensors(s, self.cfg, self.device))
             done += 1
             for k, v in m.items():
                 acc.setdefault(k, []).append(v)
