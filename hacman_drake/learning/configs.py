@@ -76,16 +76,17 @@ class ObsConfig:
     # points chooses among, and shows, all of them. Training refuses it: the buffer and the updates
     # see the subsample.
     dense_map: bool = False
-    # Acting only (`--set obs.map_subsamples=32`): the maps at every env object point (as dense_map,
-    # which it implies) are averaged over this many learner subsamples of the observation, the first
-    # the one drawn without the option. The critic was trained on random subsamples, so one map's
-    # argmax picks the point its subsample overrates; the average ranks by E[Q] over subsamples
-    # (learning/README.md, "Averaged maps"). 1 = the paper's one map. At the env's points it helps
-    # the cube 6D policies and hurts the planar cpu-small one, whose maps outside its subsample
-    # mislead it; map_points "subsample" (the first subsample's own object points, no dense
-    # scoring) helps all three.
+    # Acting only (`--set obs.map_subsamples=32`): the Critic and Actor Maps are averaged over this
+    # many learner subsamples of the observation, the first the one drawn without the option. The
+    # critic was trained on random subsamples, so one map's argmax picks the point its subsample
+    # overrates; the average ranks by E[Q] over subsamples (learning/README.md, "Averaged maps").
+    # 1 = the paper's one map. map_points says where: "subsample" (the default since 2026-12-23:
+    # the first subsample's own object points, as collection's algo.explore_map_subsamples) helps
+    # every cube policy measured; "env" (every env object point, scored as dense_map does, the
+    # default before) helps the cube 6D ones and hurts the planar cpu-small one, whose maps outside
+    # its subsample mislead it.
     map_subsamples: int = 1
-    map_points: str = "env"  # where map_subsamples > 1 averages: "env" (every env object point) or "subsample"
+    map_points: str = "subsample"  # where map_subsamples > 1 averages: "subsample" or "env"
 
     @property
     def scores_env_points(self) -> bool:

@@ -49,6 +49,9 @@ class HybridPolicy:
         self.agent, self.net_cfg, self.algo, self.obs_cfg = agent, net_cfg, algo, obs_cfg
         self.cfg, self.meta = cfg, meta or {}  # the checkpoint's full config and meta, when loaded from one
         self._rng = np.random.default_rng(seed)  # decide()'s own subsampling stream
+        # Display only (`run`): decide() returns the maps scored at every env object point, with the
+        # learner's subsample(s) as context, while the decision stays the learner's own (as eval's).
+        self.show_dense = False
         check_dense_map(agent.cfg, (obs_cfg is not None and obs_cfg.acting_only) or algo.explore_map_subsamples > 1)
 
     def reset(self, seed: int) -> None:
@@ -156,6 +159,8 @@ class HybridPolicy:
                 q_k=extra["q_map"][0, :kq], motion_k3=extra["motion_map"][0, :kq],
                 chosen=k, chosen_env_index=int(action["point"]), observation=obs, layout=self.layout)
             return Decision(action, critic_map)
+        if self.show_dense:
+            return Decision(action, self._dense_display(obs, lobs, action))
         kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
         q_k, motion_k = extra["q_map"][0, :kept], extra["motion_map"][0, :kept]
         best = None
@@ -168,6 +173,23 @@ class HybridPolicy:
             q_k=q_k, motion_k3=motion_k,
             chosen=k, chosen_env_index=int(action["point"]), observation=obs, primitive_k=best, layout=self.layout)
         return Decision(action, critic_map)
+
+
+    def _dense_display(self, obs: dict, lobs: dict, action: dict) -> CriticMap:
+        """The maps at every env object point for display (show_dense): the learner's subsample (or
+        the mean over obs.map_subsamples' subsamples) as context, the chosen env point marked. The
+        decision was made on the learner's own points, so the marked point need not be this map's
+        argmax."""
+        qi = np.flatnonzero((np.asarray(obs["valid"]) > 0.5) & (np.asarray(obs["object_mask"]) > 0.5))
+        query = {"query_points": np.asarray(obs["points"][qi], np.float16).astype(np.float32)[None],
+                 "query_flow": np.asarray(obs["flow"][qi], np.float16).astype(np.float32)[None],
+                 "query_valid": np.ones((1, len(qi)), np.float32)}
+        batch = {**stack([lobs]), **query}
+        q, motion = self._dense_values(batch)
+        chosen = int(np.flatnonzero(qi == int(action["point"]))[0])
+        return CriticMap(points_k3=obs["points"][qi], object_mask_k=np.ones(len(qi), np.float32), q_k=q[0],
+                         motion_k3=motion[0], chosen=chosen, chosen_env_index=int(action["point"]),
+                         observation=obs, layout=self.layout)
 
 
 def _with_ensemble(batch: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -35,8 +35,9 @@ def add_parser(subparsers) -> None:
                    help="env config override, e.g. scene_objects=5 for a cluttered bin (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="run the checkpoint's weights at another observation (the keys eval --set takes), e.g. "
-                        "obs.num_object_points=400; obs.dense_map=true|false scores every observed object point "
-                        "with the learner's subsample as context (on by default for a learner that subsamples); "
+                        "obs.num_object_points=400; obs.dense_map=true decides on every observed object point, scored "
+                        "with the learner's subsample as context (a learner that subsamples is shown that way by "
+                        "default, deciding on its own points as eval does; false shows its own points only); "
                         "obs.map_subsamples=32 acts on, and shows, the mean of 32 subsamples' maps")
     p.set_defaults(func=run_command)
 
@@ -45,9 +46,11 @@ TILT_PICTURE_DEG = 45.0
 
 
 def _wants_dense_map(cfg, overrides: list[str]) -> bool:
-    """Whether `run` turns on obs.dense_map by itself for a checkpoint of config `cfg`: HACMan with
-    per-point maps and one primitive, a learner that subsamples the env's object points, and no
-    word from the user."""
+    """Whether `run` shows the maps at every observed object point by itself (display only,
+    HybridPolicy.show_dense) for a checkpoint of config `cfg`: HACMan with per-point maps and one
+    primitive, a learner that subsamples the env's object points, and no obs.dense_map from the user.
+    Deciding on every point (obs.dense_map) would change the policy: the planar cpu-small one
+    solved 0.54 that way against 0.93 on its own points (models/checkpoints/single-planar/RESULTS.md)."""
     from hacman_drake.learning.networks import dense_map_supported
     from hacman_drake.perception.point_cloud import PerceptionConfig
 
@@ -72,13 +75,13 @@ def _policy(args):
         raise SystemExit(f"hacman-drake run: checkpoint {path} does not exist")
     _, cfg, _ = load_checkpoint_config(path)  # the config alone decides on dense maps: the weights load once
     dense = _wants_dense_map(cfg, args.set)
-    if dense:
-        args.set = [*args.set, "obs.dense_map=true"]
     policy = load_greedy_policy(path, device=args.device, observation=args.set)
     if dense:
+        policy.show_dense = True  # display only: the decision stays the learner's own, as eval's
         print(f"run: the learner sees {policy.obs_cfg.num_object_points} object points; its maps are shown at every "
-              "observed object point (obs.dense_map, the same success: learning/README.md); "
-              "--set obs.dense_map=false shows the learner's own")
+              "observed object point, scored with its subsample as context, and it decides on its own points "
+              "as eval does (--set obs.dense_map=true decides on every point too, --set obs.dense_map=false "
+              "shows the learner's own points)")
     if getattr(policy, "observes_state", False) and args.goal_source != "ground_truth":
         from hacman_drake.config_checks import ConfigError
 

@@ -96,3 +96,27 @@ def test_run_turns_dense_maps_on_only_for_a_subsampling_learner_without_a_word_f
     assert not _wants_dense_map(config("cpu"), [])  # sees all 400 object points already
     assert not _wants_dense_map(config("cpu-small", "network.point_features=global_query"), [])
     assert not _wants_dense_map(config("cpu-small", *ABLATIONS["regress-location"]), [])  # one action, no map
+
+
+@pytest.mark.parametrize("over", [[], ["obs.map_subsamples=3"]], ids=["one-map", "mean-of-3"])
+def test_show_dense_displays_every_env_object_point_and_keeps_the_learners_decision(over):
+    """`run`'s default for a subsampling learner: the same action as eval's rule, the map shown at
+    every env object point (scored with the same subsample(s) as context)."""
+    cfg = apply_overrides(named_config("cpu-small"), over)
+    agent = make_agent(cfg, "cpu", seed=0)
+    obs = _env_obs(np.random.default_rng(1))
+    plain = make_policy(agent, cfg, seed=3).decide(obs)
+    shown_policy = make_policy(agent, cfg, seed=3)
+    shown_policy.show_dense = True
+    shown = shown_policy.decide(obs)
+    assert shown.action["point"] == plain.action["point"]
+    np.testing.assert_allclose(shown.action["motion"], plain.action["motion"])
+    env_object = np.flatnonzero((obs["valid"] > 0.5) & (obs["object_mask"] > 0.5))
+    cmap = shown.critic_map
+    assert len(cmap.q_k) == len(env_object) == 113 and len(plain.critic_map.q_k) == 64
+    assert env_object[cmap.chosen] == shown.action["point"] == cmap.chosen_env_index
+    # at the learner's own object points the displayed map is the learner's map
+    own = plain.critic_map
+    rows = [int(np.flatnonzero(env_object == e)[0]) for e in
+            [int(np.argmin(np.abs(obs["points"] - p).sum(1))) for p in own.points_k3[own.object_mask_k > 0.5]]]
+    np.testing.assert_allclose(cmap.q_k[rows], own.q_k[own.object_mask_k > 0.5], rtol=1e-3, atol=1e-3)

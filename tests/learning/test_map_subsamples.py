@@ -14,7 +14,7 @@ def test_the_first_subsample_is_the_one_drawn_without_the_option():
     """So an eval with the option pairs episode by episode with one without it."""
     obs = _env_obs(np.random.default_rng(1))
     plain = named_config("cpu-small").obs
-    averaged = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4"]).obs
+    averaged = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4", "obs.map_points=env"]).obs
     a = to_learner_obs(obs, plain, np.random.default_rng(5))
     b = to_learner_obs(obs, averaged, np.random.default_rng(5))
     for key in (*LEARNER_KEYS, "index"):
@@ -34,7 +34,7 @@ def test_the_first_subsample_is_the_one_drawn_without_the_option():
 
 
 def test_the_averaged_map_is_the_mean_of_each_subsamples_dense_map_and_the_policy_acts_on_its_argmax():
-    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3"])
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3", "obs.map_points=env"])
     dense = apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"])
     agent = make_agent(cfg, "cpu", seed=0)
     obs_list = [_env_obs(np.random.default_rng(s)) for s in (1, 2)]
@@ -57,7 +57,7 @@ def test_the_averaged_map_is_the_mean_of_each_subsamples_dense_map_and_the_polic
 
 
 def test_decide_shows_the_averaged_map_at_every_env_object_point():
-    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4"])
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=4", "obs.map_points=env"])
     decision = make_policy(make_agent(cfg, "cpu", seed=0), cfg, seed=3).decide(_env_obs(np.random.default_rng(1)))
     cmap = decision.critic_map
     assert len(cmap.q_k) == 113
@@ -122,8 +122,8 @@ def test_a_run_explores_on_averaged_maps_and_stores_the_first_subsample(tmp_path
 def test_map_points_subsample_averages_at_the_first_subsamples_own_points():
     """obs.map_points=subsample: no env-point queries; the chosen point is one of the first
     subsample's, by the mean of the subsamples' maps there (what collection does)."""
-    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3", "obs.map_points=subsample"])
-    assert not cfg.obs.scores_env_points
+    cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3"])  # map_points=subsample, the default
+    assert cfg.obs.map_points == "subsample" and not cfg.obs.scores_env_points
     agent = make_agent(cfg, "cpu", seed=0)
     obs = _env_obs(np.random.default_rng(1))
     lo = to_learner_obs(obs, cfg.obs, np.random.default_rng(5))

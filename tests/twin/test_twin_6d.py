@@ -129,7 +129,7 @@ def test_crosscheck_runs_the_checkpoint_at_the_observation_it_is_given():
     """`crosscheck --set obs.map_subsamples=4` acts on averaged maps in both engines (one policy)."""
     from hacman_drake.twin import crosscheck
 
-    config = CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D), observation=("obs.map_subsamples=4",))
+    config = CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D), observation=("obs.map_subsamples=4", "obs.map_points=env"))
     policy = crosscheck.make_policy(config)
     assert policy.obs_cfg.map_subsamples == 4 and policy.obs_cfg.scores_env_points
     assert crosscheck.make_policy(CrosscheckConfig(policy="checkpoint", checkpoint=str(CHECKPOINT_6D))).obs_cfg.map_subsamples == 1
