@@ -12,8 +12,13 @@ the checkpoint recompute), the fraction of the fp32/bf16 matmul peak measured in
 The default CPU config (`cpu`) is always in the table, at the same points as the others; "+c" after
 the precision: timed with its networks compiled, as it trains (train.compile).
 
+With `--set algo.replay_resample=true` the replay holds whole observations of `--stored` points
+(the env's 400 + 400) and sampling includes each update's fresh subsamples (s, and
+algo.target_subsamples of s') and their FPS plans.
+
 Usage: python scripts/bench_learner.py [--configs cpu-small paper] [--points 400 400] [--threads 2]
        [--device cuda] [--set network.precision=fp32] [--layers] [--ab-compile]
+       [--set algo.replay_resample=true --set algo.target_subsamples=2 --stored 400 400]
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from hacman_drake.learning.hardware import native_bf16, resolve_compile, resolve
 from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
-from hacman_drake.learning.train import batch_to_tensors
+from hacman_drake.learning.train import batch_to_tensors, resample_sample
 
 DEFAULT_CPU = "cpu"
 
@@ -80,13 +85,13 @@ def make_cfg(name: str, n_obj: int, n_bg: int, overrides: list[str]):
                                                 f"obs.num_background_points={n_bg}", *overrides])
 
 
-def make_raw(cfg, n_obj: int, n_bg: int) -> dict:
+def make_raw(cfg, n_obj: int, n_bg: int, plan: bool = True) -> dict:
     rng = np.random.default_rng(0)
     b = cfg.algo.batch_size
     raw = {"obs": fake_obs(rng, b, n_obj, n_bg), "next_obs": fake_obs(rng, b, n_obj, n_bg),
            "point": rng.integers(0, n_obj, b), "motion": rng.uniform(-1, 1, (b, 3)).astype(np.float32),
            "reward": -rng.random(b).astype(np.float32), "terminated": np.zeros(b, bool)}
-    for k in ("obs", "next_obs"):  # as in training: FPS is computed once, when the obs enters the buffer
+    for k in ("obs", "next_obs") if plan else ():  # as in training: FPS is computed once, when the obs enters the buffer
         i1, i2 = fps_indices(torch.as_tensor(raw[k]["points"]), torch.as_tensor(raw[k]["valid"]) > 0.5,
                              cfg.network.backbone)
         raw[k]["fps1"], raw[k]["fps2"] = i1.numpy(), i2.numpy()
@@ -116,9 +121,13 @@ def count_flops(agent: HybridTD3, batch, by_layer: bool) -> tuple[float, dict[st
 
 
 def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, overrides: list[str],
-          peaks: dict[str, float], by_layer: bool) -> dict:
+          peaks: dict[str, float], by_layer: bool, stored: tuple[int, int] = (400, 400)) -> dict:
     cfg = make_cfg(name, n_obj, n_bg, overrides)
-    raw = make_raw(cfg, n_obj, n_bg)
+    resample = cfg.algo.replay_resample
+    full = make_raw(cfg, *stored, plan=False) if resample else None
+    rng = np.random.default_rng(1)
+    sample = (lambda: resample_sample(full, cfg, rng)) if resample else (lambda: raw)  # noqa: E731
+    raw = None if resample else make_raw(cfg, n_obj, n_bg)
     agent = HybridTD3(cfg, dev)
     opt_time = [0.0]
 
@@ -134,20 +143,20 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
 
     agent.actor_opt.step = timed(agent.actor_opt.step)
     agent.critic_opt.step = timed(agent.critic_opt.step)
-    warm = batch_to_tensors(raw, cfg, dev)
+    warm = batch_to_tensors(sample(), cfg, dev)
     flops, blocks = count_flops(agent, warm, by_layer)  # also the warm-up (eager: FLOPs are the model's)
     compiled = resolve_compile(cfg.train.compile, cfg.network.precision, dev)
     if compiled:  # timed as the config trains (train.compile), after its compile
         compile_agent(agent)
         for _ in range(2 * cfg.algo.policy_delay):  # fresh batches: their plans fill lazily (other guards)
-            agent.update(batch_to_tensors(raw, cfg, dev))
+            agent.update(batch_to_tensors(sample(), cfg, dev))
     n = repeats * cfg.algo.policy_delay
     t_plan = t_upd = 0.0
     opt_time[0] = 0.0
     for _ in range(n):
         sync(dev)
         t = time.perf_counter()
-        batch = batch_to_tensors(raw, cfg, dev)
+        batch = batch_to_tensors(sample(), cfg, dev)
         sync(dev)
         t_plan += time.perf_counter() - t
         t = time.perf_counter()
@@ -155,8 +164,8 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
         sync(dev)
         t_upd += time.perf_counter() - t
     per = (t_plan + t_upd) / n
-    n_pts = n_obj + n_bg
-    buf = ReplayBuffer(16, n_pts, fps_sizes=fps_sizes(n_pts, cfg.network.backbone))
+    n_pts = sum(stored) if resample else n_obj + n_bg  # what one stored observation holds
+    buf = ReplayBuffer(16, n_pts, fps_sizes=(0, 0) if resample else fps_sizes(n_pts, cfg.network.backbone))
     bpt = buf.bytes_per_transition(mean_episode_length=10)
     prec = resolve_precision(cfg.network.precision, dev)  # "auto" as this machine runs it
     return {"config": name, "points": f"{n_obj}+{n_bg}", "device": dev.type,
@@ -203,6 +212,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--configs", nargs="+", default=["cpu-small", DEFAULT_CPU, "paper"])
     ap.add_argument("--points", nargs=2, type=int, default=[400, 400], metavar=("OBJ", "BG"))
+    ap.add_argument("--stored", nargs=2, type=int, default=[400, 400], metavar=("OBJ", "BG"),
+                    help="with algo.replay_resample: the points of one stored (whole) observation")
     ap.add_argument("--native", action="store_true", help="also bench each config at its own point count")
     ap.add_argument("--threads", type=int, default=torch.get_num_threads())
     ap.add_argument("--repeats", type=int, default=2, help="x policy_delay updates per measurement")
@@ -237,7 +248,7 @@ def main() -> None:
                     runs.append((name, c.num_object_points, c.num_background_points))
         for name, no, nb in runs:
             reps = 1 if name == "paper" and dev.type == "cpu" else args.repeats
-            r = bench(name, no, nb, dev, reps, args.set, peaks, args.layers)
+            r = bench(name, no, nb, dev, reps, args.set, peaks, args.layers, tuple(args.stored))
             print(f"{r['config']:<10} {r['points']:>8} {r['precision']:>5} {r['updates_per_s']:>7.2f} "
                   f"{r['s_per_update']:>7.3f} {r['sampling_s']:>6.3f} {r['network_s']:>6.3f} {r['optimiser_s']:>6.3f} "
                   f"{r['gflop']:>7.1f} {100 * r['peak_frac']:>5.1f}% {r['replay_bytes']:>8.0f} "
