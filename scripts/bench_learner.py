@@ -41,7 +41,7 @@ from hacman_drake.learning.hardware import native_bf16, resolve_compile, resolve
 from hacman_drake.learning.pointnet2 import SetAbstraction, fps_indices, fps_sizes
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
-from hacman_drake.learning.train import batch_to_tensors, resample_sample
+from hacman_drake.learning.train import batch_to_tensors
 
 DEFAULT_CPU = "cpu"
 
@@ -98,6 +98,18 @@ def make_raw(cfg, n_obj: int, n_bg: int, plan: bool = True) -> dict:
     return raw
 
 
+def whole_obs_buffer(cfg, n_obj: int, n_bg: int) -> ReplayBuffer:
+    """A replay buffer of 64 whole observations and transitions between them (algo.replay_resample)."""
+    raw = make_raw(cfg, n_obj, n_bg, plan=False)
+    b = cfg.algo.batch_size
+    buf = ReplayBuffer(2 * b, n_obj + n_bg, fps_sizes=(0, 0))
+    for i in range(b):
+        h = buf.add_obs({k: v[i].copy() for k, v in raw["obs"].items()})
+        nh = buf.add_obs({k: v[i].copy() for k, v in raw["next_obs"].items()})
+        buf.add(h, int(raw["point"][i]), raw["motion"][i], float(raw["reward"][i]), False, nh)
+    return buf
+
+
 def count_flops(agent: HybridTD3, batch, by_layer: bool) -> tuple[float, dict[str, float]]:
     """Matmul FLOPs of one update (mean over one actor period), per top-level layer block."""
     sas = [m for net in (agent.actor, agent.critic, agent.actor_target, agent.critic_target)
@@ -124,10 +136,13 @@ def bench(name: str, n_obj: int, n_bg: int, dev: torch.device, repeats: int, ove
           peaks: dict[str, float], by_layer: bool, stored: tuple[int, int] = (400, 400)) -> dict:
     cfg = make_cfg(name, n_obj, n_bg, overrides)
     resample = cfg.algo.replay_resample
-    full = make_raw(cfg, *stored, plan=False) if resample else None
     rng = np.random.default_rng(1)
-    sample = (lambda: resample_sample(full, cfg, rng)) if resample else (lambda: raw)  # noqa: E731
-    raw = None if resample else make_raw(cfg, n_obj, n_bg)
+    if resample:  # a buffer of whole observations, each update drawing its subsamples from it
+        whole = whole_obs_buffer(cfg, *stored)
+        sample = lambda: whole.sample_subsampled(cfg.algo.batch_size, rng, cfg.obs, cfg.algo.target_subsamples)  # noqa: E731
+    else:
+        raw = make_raw(cfg, n_obj, n_bg)
+        sample = lambda: raw  # noqa: E731
     agent = HybridTD3(cfg, dev)
     opt_time = [0.0]
 

@@ -116,35 +116,27 @@ def _draw(keys_bn: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     return idx, real
 
 
-def resample_batch(obs: dict[str, np.ndarray], cfg: ObsConfig, rng: np.random.Generator,
-                   keep_b: np.ndarray | None = None) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
-    """A fresh learner subsample of each of a batch of full observations (B, N, ...), as
+def draw_subsample(valid_bn: np.ndarray, obj_bn: np.ndarray, cfg: ObsConfig, rng: np.random.Generator,
+                   keep_b: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Which points a fresh learner subsample of each of B whole observations takes, as
     `to_learner_obs` draws one when acting: `cfg.num_object_points` object and
-    `cfg.num_background_points` other valid points, uniformly without replacement, padded with
-    valid=0. keep_b (B,) are full indices that must be drawn (the chosen contact points); returns
-    their positions in the subsample. algo.replay_resample: each update sees new subsamples of the
-    stored observations, so the critic learns Q over subsamples rather than one draw's."""
-    valid = obs["valid"] > 0.5
-    obj = valid & (obs["object_mask"] > 0.5)
-    keys = rng.random(valid.shape)
-    obj_keys = np.where(obj, keys, np.inf)
-    rows = np.arange(len(valid))
+    `cfg.num_background_points` other valid points, uniformly without replacement.
+
+    Returns (idx (B, k): the whole observation's index of each slot, real (B, k): False where a
+    slot is padding, pos (B,) or None: where each `keep_b` point, which must be drawn (the chosen
+    contact), sits). algo.replay_resample: each update sees new subsamples of the stored
+    observations, so the critic fits Q over subsamples rather than one draw's."""
+    keys = rng.random(valid_bn.shape)
+    obj_keys = np.where(obj_bn, keys, np.inf)
     if keep_b is not None:
-        if not obj[rows, keep_b].all():
+        rows = np.arange(len(valid_bn))
+        if not obj_bn[rows, keep_b].all():
             raise ValueError("a kept point is not a valid object point of its observation")
         obj_keys[rows, keep_b] = -1.0
     io, ro = _draw(obj_keys, cfg.num_object_points)
-    ib, rb = _draw(np.where(valid & ~obj, keys, np.inf), cfg.num_background_points)
-    idx, real = np.concatenate([io, ib], 1), np.concatenate([ro, rb], 1)
-    take = lambda a: np.take_along_axis(a, idx.reshape(idx.shape + (1,) * (a.ndim - 2)), 1)  # noqa: E731
-    r = real.astype(np.float32)
-    out = {"points": take(obs["points"]).astype(np.float16).astype(np.float32) * r[..., None],
-           "flow": take(obs["flow"]).astype(np.float16).astype(np.float32) * r[..., None],
-           "object_mask": take(obs["object_mask"]).astype(np.float32) * r, "valid": r}
-    if "primitive_valid" in obs:
-        out["primitive_valid"] = take(obs["primitive_valid"]).astype(np.float32) * r[..., None]
+    ib, rb = _draw(np.where(valid_bn & ~obj_bn, keys, np.inf), cfg.num_background_points)
     pos = None if keep_b is None else np.argmax(io == keep_b[:, None], axis=1)
-    return out, pos
+    return np.concatenate([io, ib], 1), np.concatenate([ro, rb], 1), pos
 
 
 def tile_obs(obs: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:

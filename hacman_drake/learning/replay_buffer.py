@@ -241,7 +241,32 @@ class ReplayBuffer:
             out["primitive_valid"] = bits.transpose(0, 2, 1).astype(np.float32)
         return out
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> dict:
+    def _subsampled_obs(self, slots: np.ndarray, obs_cfg, rng: np.random.Generator,
+                        keep_b: np.ndarray | None = None) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+        """A fresh learner subsample of each stored (whole) observation (observations.draw_subsample),
+        decoding only the drawn points; values rounded to float16 as acting's subsample is."""
+        from hacman_drake.learning.observations import draw_subsample
+
+        unpack = lambda bits: np.unpackbits(bits, axis=1, count=self.n).astype(bool)  # noqa: E731
+        valid = unpack(self.valid_bits[slots])
+        obj = unpack(self.mask_bits[slots]) & valid
+        idx, real, pos = draw_subsample(valid, obj, obs_cfg, rng, keep_b)
+        obj_k = np.take_along_axis(obj, idx, 1) & real
+        pts = decode_points(np.take_along_axis(self.xyz[slots], idx, 1), self.box[slots], obj_k, real)
+        if self.flow == "rigid":
+            flow = apply_flow_map(pts, self.flow_map[slots], obj_k)
+        else:
+            flow = np.take_along_axis(self.flow16[slots], idx[..., None], 1).astype(np.float32) * real[..., None]
+        f16 = lambda a: a.astype(np.float16).astype(np.float32)  # noqa: E731
+        out = {"points": f16(pts), "flow": f16(flow), "object_mask": obj_k.astype(np.float32),
+               "valid": real.astype(np.float32)}
+        if self.num_primitives > 1:
+            bits = np.unpackbits(self.prim_bits[slots], axis=2, count=self.n)  # (B, P, n)
+            pv = np.take_along_axis(bits.transpose(0, 2, 1), idx[..., None], 1)
+            out["primitive_valid"] = pv.astype(np.float32) * real[..., None]
+        return out, pos
+
+    def _sample_idx(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
@@ -252,12 +277,31 @@ class ReplayBuffer:
             idx[dead] = rng.integers(0, self.size, size=int(dead.sum()))
         else:
             raise RuntimeError("replay buffer holds almost no live transitions; raise obs_capacity")
-        out = {"obs": self._obs(self.t_slot[idx, 0]), "next_obs": self._obs(self.t_slot[idx, 1]),
-               "point": self.point[idx].astype(np.int64), "motion": self.motion[idx],
+        return idx
+
+    def _transitions(self, idx: np.ndarray) -> dict:
+        out = {"point": self.point[idx].astype(np.int64), "motion": self.motion[idx],
                "reward": self.reward[idx], "terminated": self.terminated[idx]}
         if self.num_primitives > 1:
             out["primitive"] = self.primitive[idx].astype(np.int64)
         return out
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> dict:
+        idx = self._sample_idx(batch_size, rng)
+        return {"obs": self._obs(self.t_slot[idx, 0]), "next_obs": self._obs(self.t_slot[idx, 1]),
+                **self._transitions(idx)}
+
+    def sample_subsampled(self, batch_size: int, rng: np.random.Generator, obs_cfg,
+                          next_copies: int = 1) -> dict:
+        """algo.replay_resample: transitions of whole stored observations, each s as a fresh learner
+        subsample of `obs_cfg`'s counts that keeps the chosen point (`point` then indexes the
+        subsample), and `next_copies` fresh subsamples of each s' (copy-major, next_copies * B rows:
+        algo.target_subsamples)."""
+        idx = self._sample_idx(batch_size, rng)
+        out = self._transitions(idx)
+        obs, out["point"] = self._subsampled_obs(self.t_slot[idx, 0], obs_cfg, rng, keep_b=out["point"])
+        nxt, _ = self._subsampled_obs(np.tile(self.t_slot[idx, 1], next_copies), obs_cfg, rng)
+        return {"obs": obs, "next_obs": nxt, **out}
 
     # ------------------------------------------------------------------ accounting
     def bytes_per_obs(self) -> int:

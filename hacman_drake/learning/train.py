@@ -39,7 +39,7 @@ from hacman_drake.learning.hardware import describe, resolve_compile, warn_if_em
 from hacman_drake.learning.hybrid_td3 import SATURATED_PREACT, Batch
 from hacman_drake.learning.networks import ObsBatch
 from hacman_drake.learning import neighbours_cpu
-from hacman_drake.learning.observations import full_obs_config, resample_batch, tile_obs, to_learner_obs
+from hacman_drake.learning.observations import full_obs_config, to_learner_obs
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
 
@@ -161,14 +161,6 @@ def _truncate_csv(path: Path, max_step: int) -> None:
         w.writeheader()
         w.writerows({k: r.get(k, "") for k in CSV_FIELDS} for r in keep)
     os.replace(tmp, path)
-
-
-def resample_sample(s: dict, cfg: Config, rng: np.random.Generator) -> dict:
-    """algo.replay_resample: a sample of full stored observations -> fresh learner subsamples of s
-    (the chosen point kept, `point` remapped into it) and of s' (algo.target_subsamples of each)."""
-    obs, point = resample_batch(s["obs"], cfg.obs, rng, keep_b=s["point"])
-    nxt, _ = resample_batch(tile_obs(s["next_obs"], cfg.algo.target_subsamples), cfg.obs, rng)
-    return {**s, "obs": obs, "next_obs": nxt, "point": point}
 
 
 def batch_to_tensors(s: dict, cfg: Config, device: torch.device) -> Batch:
@@ -561,9 +553,8 @@ class Trainer:
         done = 0
         while self.update_credit >= 1.0:
             self.update_credit -= 1.0
-            s = self.buffer.sample(a.batch_size, self.rng)
-            if a.replay_resample:
-                s = resample_sample(s, self.cfg, self.rng)
+            s = (self.buffer.sample_subsampled(a.batch_size, self.rng, self.cfg.obs, a.target_subsamples)
+                 if a.replay_resample else self.buffer.sample(a.batch_size, self.rng))
             m = self.agent.update(batch_to_tensors(s, self.cfg, self.device))
             done += 1
             for k, v in m.items():

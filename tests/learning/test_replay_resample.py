@@ -6,8 +6,9 @@ import torch
 
 from hacman_drake.learning.agents import make_agent
 from hacman_drake.learning.configs import apply_overrides, named_config
-from hacman_drake.learning.observations import resample_batch, stack, tile_obs, to_learner_obs
-from hacman_drake.learning.train import RunOptions, Trainer, batch_to_tensors, resample_sample
+from hacman_drake.learning.observations import draw_subsample, tile_obs, to_learner_obs
+from hacman_drake.learning.replay_buffer import ReplayBuffer
+from hacman_drake.learning.train import RunOptions, Trainer, batch_to_tensors
 
 from tests.learning.test_dense_map import _env_obs
 
@@ -21,71 +22,77 @@ def _whole(obs: dict) -> dict:
     return to_learner_obs(obs, full_obs_config(named_config("cpu-small").obs), np.random.default_rng(0))
 
 
+def _whole_buffer(n_obs: int = 4) -> tuple[ReplayBuffer, list[dict]]:
+    """Whole observations in a buffer, transitions i -> i + 1, each choosing its last object point."""
+    obs = [_whole(_env_obs(np.random.default_rng(s))) for s in range(n_obs + 1)]
+    buf = ReplayBuffer(16, len(obs[0]["valid"]), fps_sizes=(0, 0), flow="dense")  # _env_obs flow is not rigid
+    handles = [buf.add_obs(o) for o in obs]
+    for i in range(n_obs):
+        last = int(np.flatnonzero((obs[i]["valid"] > 0.5) & (obs[i]["object_mask"] > 0.5))[-1])
+        buf.add(handles[i], last, np.zeros(3, np.float32), -1.0, False, handles[i + 1])
+    return buf, obs
+
+
 def test_a_resample_draws_valid_points_of_each_kind_and_keeps_the_chosen_one():
     cfg = named_config("cpu-small").obs
-    full = stack([_whole(_env_obs(np.random.default_rng(s))) for s in range(4)])
-    obj = (full["valid"] > 0.5) & (full["object_mask"] > 0.5)
-    keep = np.array([np.flatnonzero(o)[-1] for o in obj])  # each observation's last object point
-    sub, pos = resample_batch(full, cfg, np.random.default_rng(0), keep_b=keep)
-    assert sub["points"].shape == (4, 64, 3) and sub["valid"].shape == (4, 64)
-    for b in range(4):
-        np.testing.assert_allclose(sub["points"][b, pos[b]], full["points"][b, keep[b]], atol=1e-3)
-        assert sub["object_mask"][b, pos[b]] == 1.0
+    buf, whole = _whole_buffer()
+    s = buf.sample_subsampled(8, np.random.default_rng(0), cfg, next_copies=2)
+    assert s["obs"]["points"].shape == (8, 64, 3) and s["next_obs"]["valid"].shape == (16, 64)
+    for b in range(8):
+        sub = s["obs"]
+        assert sub["object_mask"][b, s["point"][b]] == 1.0
         assert sub["object_mask"][b, :32].sum() == 32 and sub["object_mask"][b, 32:].sum() == 0
         assert sub["valid"][b].sum() == 64
-        # each drawn point is one of the observation's, of its own kind
-        for i in range(64):
-            row = int(np.argmin(np.abs(full["points"][b] - sub["points"][b, i]).sum(1)))
-            assert bool(obj[b, row]) == (i < 32) and full["valid"][b, row] == 1.0
+        # each drawn point is one of a stored observation's, of its own kind, rounded as acting rounds it
+        f16 = [o["points"].astype(np.float16).astype(np.float32) for o in whole]
+        src = next(i for i, p in enumerate(f16) if (p == sub["points"][b, 0]).all(1).any())
+        obj = (whole[src]["valid"] > 0.5) & (whole[src]["object_mask"] > 0.5)
+        rows = [int(np.flatnonzero((f16[src] == p).all(1))[0]) for p in sub["points"][b]]
+        np.testing.assert_allclose(sub["flow"][b], whole[src]["flow"][rows], atol=1e-3)
+        assert [bool(obj[r]) for r in rows] == [True] * 32 + [False] * 32
+        assert all(whole[src]["valid"][r] == 1.0 for r in rows)
+        assert rows[s["point"][b]] == np.flatnonzero(obj)[-1]  # the chosen point, kept
 
 
 def test_draws_are_uniform_and_short_groups_are_padded():
     cfg = apply_overrides(named_config("cpu-small"), ["obs.num_object_points=4", "obs.num_background_points=4"]).obs
     n = 10
-    valid = np.ones((1, n), np.float32)
-    valid[0, 9] = 0.0
-    mask = np.zeros((1, n), np.float32)
-    mask[0, :6] = 1.0  # 6 object points, 3 valid background points (6, 7, 8)
-    pts = np.arange(n * 3, dtype=np.float32).reshape(1, n, 3) / 30.0
-    full = {"points": pts, "flow": np.zeros_like(pts), "object_mask": mask, "valid": valid}
+    valid = np.ones((1, n), bool)
+    valid[0, 9] = False
+    obj = np.zeros((1, n), bool)
+    obj[0, :6] = True  # 6 object points, 3 valid background points (6, 7, 8)
     counts = np.zeros(n)
     rng = np.random.default_rng(0)
     for _ in range(3000):
-        sub, _ = resample_batch(full, cfg, rng)
-        assert sub["valid"][0].sum() == 7 and sub["valid"][0, 7] == 0.0  # 4 + 3, one padded slot
-        rows = np.rint(sub["points"][0, :, 0] * 30.0 / 3.0).astype(int)[sub["valid"][0] > 0.5]
-        counts[rows] += 1
-    assert np.all(np.abs(counts[:6] / 3000 - 4 / 6) < 0.04)  # each object point in 4 of 6 draws
+        idx, real, pos = draw_subsample(valid, obj, cfg, rng, keep_b=np.array([2]))
+        assert real[0].sum() == 7 and not real[0, 7]  # 4 + 3, one padded slot
+        assert idx[0, pos[0]] == 2
+        counts[idx[0][real[0]]] += 1
+    assert counts[2] == 3000
+    others = np.delete(counts[:6], 2) / 3000
+    assert np.all(np.abs(others - 3 / 5) < 0.04)  # 3 of the other 5 object points each draw
     np.testing.assert_array_equal(counts[6:9], 3000)
     assert counts[9] == 0
     with pytest.raises(ValueError, match="not a valid object point"):
-        resample_batch(full, cfg, rng, keep_b=np.array([7]))
+        draw_subsample(valid, obj, cfg, rng, keep_b=np.array([7]))
 
 
-def test_the_target_over_k_copies_of_one_subsample_is_the_target_over_one():
+def test_the_target_over_k_subsamples_is_the_mean_of_their_targets():
     cfg = apply_overrides(named_config("cpu-small"), ["algo.replay_resample=true", "algo.target_subsamples=3",
                                                       "algo.target_noise=0"])
     agent = make_agent(cfg, "cpu", seed=0)
-    full = stack([_whole(_env_obs(np.random.default_rng(s))) for s in range(3)])
-    obj = (full["valid"] > 0.5) & (full["object_mask"] > 0.5)
-    s = {"obs": full, "next_obs": full, "point": np.array([np.flatnonzero(o)[0] for o in obj]),
-         "motion": np.zeros((3, 3), np.float32), "reward": np.full(3, -1.0, np.float32),
-         "terminated": np.zeros(3, bool)}
-    sample = resample_sample(s, cfg, np.random.default_rng(0))
-    assert sample["next_obs"]["valid"].shape == (9, 64)
-    one = {**sample, "next_obs": {k: v[:3] for k, v in sample["next_obs"].items()}}
-    same = {**one, "next_obs": tile_obs(one["next_obs"], 3)}
+    buf, _ = _whole_buffer(3)
+    sample = buf.sample_subsampled(3, np.random.default_rng(0), cfg.obs, next_copies=3)
+    part = lambda j: {**sample, "next_obs": {k: v[3 * j:3 * j + 3] for k, v in sample["next_obs"].items()}}  # noqa: E731
+    dev = torch.device("cpu")
     with torch.no_grad():
-        y1 = agent._target(batch_to_tensors(one, cfg, torch.device("cpu")))
-        y3 = agent._target(batch_to_tensors(same, cfg, torch.device("cpu")))
-        ymix = agent._target(batch_to_tensors(sample, cfg, torch.device("cpu")))
-    torch.testing.assert_close(y1, y3)
-    ys = []
-    for j in range(3):  # the mean of the three subsamples' targets
-        part = {**sample, "next_obs": {k: v[3 * j:3 * j + 3] for k, v in sample["next_obs"].items()}}
-        with torch.no_grad():
-            ys.append(agent._target(batch_to_tensors(part, cfg, torch.device("cpu"))))
+        ymix = agent._target(batch_to_tensors(sample, cfg, dev))
+        ys = [agent._target(batch_to_tensors(part(j), cfg, dev)) for j in range(3)]
+        one = part(0)
+        y3 = agent._target(batch_to_tensors({**one, "next_obs": tile_obs(one["next_obs"], 3)}, cfg, dev))
     torch.testing.assert_close(ymix, torch.stack(ys).mean(0), rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(y3, ys[0])
+    assert not torch.allclose(ys[0], ys[1])  # the subsamples do disagree
 
 
 def test_a_run_stores_whole_observations_and_updates_on_fresh_subsamples(tmp_path):
