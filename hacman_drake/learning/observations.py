@@ -139,11 +139,6 @@ def draw_subsample(valid_bn: np.ndarray, obj_bn: np.ndarray, cfg: ObsConfig, rng
     return np.concatenate([io, ib], 1), np.concatenate([ro, rb], 1), pos
 
 
-def tile_obs(obs: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
-    """k copies of a batch, copy-major (row j * B + b is copy j of sample b)."""
-    return {key: np.concatenate([v] * k) for key, v in obs.items()}
-
-
 FPS_KEYS = ("fps1", "fps2")
 QUERY_KEYS = ("query_points", "query_flow", "query_valid", "query_index")  # obs.dense_map
 ENSEMBLE_KEYS = tuple("ensemble_" + k for k in LEARNER_KEYS)  # obs.map_subsamples

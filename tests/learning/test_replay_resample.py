@@ -6,7 +6,7 @@ import torch
 
 from hacman_drake.learning.agents import make_agent
 from hacman_drake.learning.configs import apply_overrides, named_config
-from hacman_drake.learning.observations import draw_subsample, tile_obs, to_learner_obs
+from hacman_drake.learning.observations import draw_subsample, to_learner_obs
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.train import RunOptions, Trainer, batch_to_tensors
 
@@ -14,6 +14,11 @@ from tests.learning.test_dense_map import _env_obs
 
 RUN = ["algo.replay_resample=true", "algo.initial_steps=0", "algo.batch_size=8", "train.buffer_size=200", "train.eval_every=1000",
        "obs.num_object_points=8", "obs.num_background_points=8"]
+
+
+def tile_obs(obs: dict, k: int) -> dict:
+    """k copies of a batch, copy-major, as sample_subsampled lays out s' (row j * B + b)."""
+    return {key: np.concatenate([v] * k) for key, v in obs.items()}
 
 
 def _whole(obs: dict) -> dict:
