@@ -42,7 +42,7 @@ def map_noise(checkpoint: str, observations: int, subsamples: int, seed: int) ->
             obs, _ = env.reset(seed=seed if k == 0 else None)
             subs = [to_learner_obs(obs, dense.obs, rng) for _ in range(subsamples)]
             n = int((subs[0]["query_valid"] > 0.5).sum())  # the env's object points, first in the queries
-            q_mn = np.stack([policy._dense_values(stack([s]))[0][0, :n] for s in subs])
+            q_mn = np.stack([policy.maps_at_queries(stack([s]))[0][0, :n] for s in subs])
             mean_n = q_mn.mean(0)
             best, picks = int(mean_n.argmax()), q_mn.argmax(1)
             rows.append((np.mean(picks == best), np.mean([(mean_n > mean_n[j]).mean() for j in picks]),

@@ -91,12 +91,12 @@ class HybridPolicy:
             q = np.zeros(cand.shape, np.float32)
             motion = rng.uniform(-1.0, 1.0, size=(*cand.shape, width)).astype(np.float32)
         elif dense:
-            q, motion = self._dense_values(batch)
+            q, motion = self.maps_at_queries(batch)
             cand = batch["query_valid"] > 0.5
         elif "ensemble_points" in batch:  # the mean maps at the set's own points (explore_map_subsamples, map_points subsample)
             own = {"query_points": batch["points"], "query_flow": batch["flow"],
                    "query_valid": ((batch["valid"] > 0.5) & (batch["object_mask"] > 0.5)).astype(np.float32)}
-            q, motion = self._dense_values({**batch, **own})
+            q, motion = self.maps_at_queries({**batch, **own})
         else:
             obs_t = ObsBatch.from_arrays(batch, self.net_cfg, self.agent.device, self.agent.cfg.obs.goal_encoding)
             q_t, m_t = self.agent.point_values(obs_t)
@@ -126,10 +126,12 @@ class HybridPolicy:
             extra["primitive"] = prim
         return actions, extra
 
-    def _dense_values(self, batch: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Q (B, q) and motion (B, q, D) at every env object point (the queries), the learner's
-        subsample as the networks' context; with `ensemble_*` subsamples (obs.map_subsamples), the
-        mean of both over the subsamples, each scored at the same queries."""
+    def maps_at_queries(self, batch: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Q (B, q) and motion (B, q, D) at the `query_*` points of a stacked batch of learner
+        observations (every env object point for obs.dense_map, the set's own for the averaged
+        rule at its points, any for scripts/map_noise.py), the learner's subsample as the networks'
+        context; with `ensemble_*` subsamples (obs.map_subsamples), the mean of both over the
+        subsamples, each scored at the same queries."""
         dev = self.agent.device
         if "ensemble_points" in batch:
             batch = _with_ensemble(batch)
@@ -185,7 +187,7 @@ class HybridPolicy:
                  "query_flow": np.asarray(obs["flow"][qi], np.float16).astype(np.float32)[None],
                  "query_valid": np.ones((1, len(qi)), np.float32)}
         batch = {**stack([lobs]), **query}
-        q, motion = self._dense_values(batch)
+        q, motion = self.maps_at_queries(batch)
         chosen = int(np.flatnonzero(qi == int(action["point"]))[0])
         return CriticMap(points_k3=obs["points"][qi], object_mask_k=np.ones(len(qi), np.float32), q_k=q[0],
                          motion_k3=motion[0], chosen=chosen, chosen_env_index=int(action["point"]),

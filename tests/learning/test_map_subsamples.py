@@ -45,8 +45,8 @@ def test_the_averaged_map_is_the_mean_of_each_subsamples_dense_map_and_the_polic
         singles = [{**{k: lo[k] for k in ("index", *LEARNER_KEYS)}, **{k: lo[k] for k in lo if k.startswith("query")}}]
         singles += [{**{k: lo["ensemble_" + k][m] for k in LEARNER_KEYS}, "index": lo["index"],
                      **{k: lo[k] for k in lo if k.startswith("query")}} for m in range(2)]
-        q = np.stack([one._dense_values(stack([s]))[0][0] for s in singles])
-        motion = np.stack([one._dense_values(stack([s]))[1][0] for s in singles])
+        q = np.stack([one.maps_at_queries(stack([s]))[0][0] for s in singles])
+        motion = np.stack([one.maps_at_queries(stack([s]))[1][0] for s in singles])
         np.testing.assert_allclose(extra["q_map"][b], q.mean(0), rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(extra["motion_map"][b], motion.mean(0), rtol=1e-5, atol=1e-6)
         valid = lo["query_valid"] > 0.5
@@ -89,7 +89,7 @@ def test_collection_explores_on_the_mean_map_at_the_stored_subsamples_own_points
     dense = make_policy(agent, apply_overrides(named_config("cpu-small"), ["obs.dense_map=true"]))
     query = {"query_points": lo["points"], "query_flow": lo["flow"], "query_valid": own.astype(np.float32)}
     rows = [{k2: lo[k2] for k2 in LEARNER_KEYS}] + [{k2: lo["ensemble_" + k2][m] for k2 in LEARNER_KEYS} for m in range(2)]
-    q = np.stack([dense._dense_values(stack([{**r, **query}]))[0][0] for r in rows]).mean(0)
+    q = np.stack([dense.maps_at_queries(stack([{**r, **query}]))[0][0] for r in rows]).mean(0)
     np.testing.assert_allclose(extra["q_map"][0][own], q[own], rtol=1e-5, atol=1e-6)
     # the plain map at its own points is the first row's: the average differs from it
     _, plain_extra = policy.act([plain], "greedy", np.random.default_rng(0))
