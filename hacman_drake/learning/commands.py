@@ -299,7 +299,7 @@ def run_eval(args: argparse.Namespace) -> int:
                     "env_overrides": overrides, "trained_steps": meta.get("step"),
                     # what makes two evals the same episodes (`compare` checks it), and the observation
                     "seed": args.seed, "workers": collector.num_envs, "observation_overrides": args.set,
-                    "machine": machine_summary()})
+                    "decision_rule": cfg.obs.decision_rule, "machine": machine_summary()})
     write_report(records, summary, out, title=f"{variant} {object_set}: success "
                  f"{summary['success_rate']:.2f} ({summary['episodes']} ep)")
     print(format_table(summary))

@@ -95,6 +95,13 @@ class ObsConfig:
         return self.dense_map or (self.map_subsamples > 1 and self.map_points == "env")
 
     @property
+    def decision_rule(self) -> dict[str, Any]:
+        """How a greedy decision is made, as results record it (what `--set` meant then): where the
+        maps are scored and how many subsamples' maps are averaged."""
+        return {"dense_map": self.dense_map, "map_subsamples": self.map_subsamples,
+                "map_points": self.map_points if self.map_subsamples > 1 else None}
+
+    @property
     def acting_only(self) -> bool:
         """Whether an acting-only option is on (dense_map, map_subsamples > 1): it needs per-point
         maps, and training refuses it."""

@@ -201,6 +201,8 @@ def _run_episodes(args: argparse.Namespace) -> int:
     summary = {
         "policy": name, "object_set": args.object, "variant": args.variant, "episodes": n,
         "observation_overrides": args.set,
+        **({"decision_rule": policy.obs_cfg.decision_rule, "maps_shown_dense": bool(getattr(policy, "show_dense", False))}
+           if getattr(policy, "obs_cfg", None) is not None else {}),
         "goal_source": args.goal_source,
         "success_rate": stats["success_rate"], "ci95": stats["ci95"],
         # the paper's Table 7: flow success (what the robot believes) vs actual success (ground truth)

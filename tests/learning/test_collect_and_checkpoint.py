@@ -89,6 +89,7 @@ def test_cli_train_then_eval(tmp_path, tiny_cfg, capsys):
     assert res["episodes"] == 4 and 0 <= res["ci95"][0] <= res["success_rate"] <= res["ci95"][1] <= 1
     assert (tmp_path / "ev" / "final_distance_hist.png").stat().st_size > 1000
     assert "box" in res["per_category"]
+    assert res["decision_rule"] == {"dense_map": False, "map_subsamples": 1, "map_points": None}
     assert cli.main(["eval", "--checkpoint", str(tmp_path / "missing")]) == 2
     # the same weights at a denser observation (the networks' shapes do not depend on it), and a
     # key that would change them refused

@@ -124,6 +124,7 @@ def test_map_points_subsample_averages_at_the_first_subsamples_own_points():
     subsample's, by the mean of the subsamples' maps there (what collection does)."""
     cfg = apply_overrides(named_config("cpu-small"), ["obs.map_subsamples=3"])  # map_points=subsample, the default
     assert cfg.obs.map_points == "subsample" and not cfg.obs.scores_env_points
+    assert cfg.obs.decision_rule == {"dense_map": False, "map_subsamples": 3, "map_points": "subsample"}
     agent = make_agent(cfg, "cpu", seed=0)
     obs = _env_obs(np.random.default_rng(1))
     lo = to_learner_obs(obs, cfg.obs, np.random.default_rng(5))
