@@ -134,3 +134,22 @@ def test_replay_resample_refuses_a_buffer_of_subsamples_and_what_it_cannot_redra
     with pytest.raises(ValueError, match="replay_resample"):
         apply_overrides(named_config("cpu-small"), ["algo.replay_resample=true", "obs.input=state",
                                                     "algo.contact_mode=regress"])
+
+
+def test_each_primitives_precondition_follows_the_drawn_points():
+    """A primitive library's per-point preconditions are drawn with their points."""
+    cfg = named_config("cpu-small").obs
+    rng = np.random.default_rng(3)
+    obs = [_whole(_env_obs(rng)) for _ in range(3)]
+    for o in obs:  # primitive 1 holds where x > the object's mean x
+        o["primitive_valid"] = np.stack([np.ones(len(o["valid"])), o["points"][:, 0] > 0.5], 1).astype(np.float32)
+    buf = ReplayBuffer(8, len(obs[0]["valid"]), fps_sizes=(0, 0), flow="dense", num_primitives=2)
+    hs = [buf.add_obs(o) for o in obs]
+    for i in range(2):
+        first = int(np.flatnonzero((obs[i]["valid"] > 0.5) & (obs[i]["object_mask"] > 0.5))[0])
+        buf.add(hs[i], first, np.zeros(3, np.float32), -1.0, False, hs[i + 1], primitive=1)
+    s = buf.sample_subsampled(6, np.random.default_rng(0), cfg)
+    pv, pts, real = s["obs"]["primitive_valid"], s["obs"]["points"], s["obs"]["valid"] > 0.5
+    assert pv.shape == (6, 64, 2) and (s["primitive"] == 1).all()
+    np.testing.assert_array_equal(pv[..., 0], real)
+    np.testing.assert_array_equal(pv[..., 1] > 0.5, real & (pts[..., 0] > 0.5))
