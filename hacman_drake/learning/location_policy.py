@@ -11,7 +11,7 @@ import torch
 from hacman_drake.learning.configs import AlgoConfig, NetworkConfig, ObsConfig
 from hacman_drake.learning.hybrid_td3 import HybridTD3, location_weights
 from hacman_drake.learning.networks import ObsBatch, check_dense_map
-from hacman_drake.learning.observations import LEARNER_KEYS, QUERY_KEYS, attach_fps, stack, to_learner_obs
+from hacman_drake.learning.observations import LEARNER_KEYS, QUERY_KEYS, attach_fps, env_point_queries, stack, to_learner_obs
 from hacman_drake.policy.decision import CriticMap, Decision
 
 
@@ -155,14 +155,12 @@ class HybridPolicy:
         (action,), extra = self.act([lobs], "greedy", self._rng)
         k = int(extra["learner_point"][0])
         if extra.get("dense"):  # the map covers every env object point, the queries
-            kq = int((lobs["query_index"] >= 0).sum())
-            critic_map = CriticMap(
-                points_k3=obs["points"][lobs["query_index"][:kq]], object_mask_k=np.ones(kq, np.float32),
-                q_k=extra["q_map"][0, :kq], motion_k3=extra["motion_map"][0, :kq],
-                chosen=k, chosen_env_index=int(action["point"]), observation=obs, layout=self.layout)
-            return Decision(action, critic_map)
-        if self.show_dense:
-            return Decision(action, self._dense_display(obs, lobs, action))
+            return Decision(action, self._env_point_map(obs, lobs["query_index"], extra["q_map"][0],
+                                                        extra["motion_map"][0], action))
+        if self.show_dense:  # display only: the same maps at every env object point, this decision marked
+            shown = {**lobs, **env_point_queries(obs)}
+            q, motion = self.maps_at_queries(stack([shown]))
+            return Decision(action, self._env_point_map(obs, shown["query_index"], q[0], motion[0], action))
         kept = int((lobs["index"] >= 0).sum())  # kept points come first, padding after
         q_k, motion_k = extra["q_map"][0, :kept], extra["motion_map"][0, :kept]
         best = None
@@ -177,20 +175,15 @@ class HybridPolicy:
         return Decision(action, critic_map)
 
 
-    def _dense_display(self, obs: dict, lobs: dict, action: dict) -> CriticMap:
-        """The maps at every env object point for display (show_dense): the learner's subsample (or
-        the mean over obs.map_subsamples' subsamples) as context, the chosen env point marked. The
-        decision was made on the learner's own points, so the marked point need not be this map's
-        argmax."""
-        qi = np.flatnonzero((np.asarray(obs["valid"]) > 0.5) & (np.asarray(obs["object_mask"]) > 0.5))
-        query = {"query_points": np.asarray(obs["points"][qi], np.float16).astype(np.float32)[None],
-                 "query_flow": np.asarray(obs["flow"][qi], np.float16).astype(np.float32)[None],
-                 "query_valid": np.ones((1, len(qi)), np.float32)}
-        batch = {**stack([lobs]), **query}
-        q, motion = self.maps_at_queries(batch)
-        chosen = int(np.flatnonzero(qi == int(action["point"]))[0])
-        return CriticMap(points_k3=obs["points"][qi], object_mask_k=np.ones(len(qi), np.float32), q_k=q[0],
-                         motion_k3=motion[0], chosen=chosen, chosen_env_index=int(action["point"]),
+    def _env_point_map(self, obs: dict, query_index: np.ndarray, q: np.ndarray, motion: np.ndarray,
+                       action: dict) -> CriticMap:
+        """The critic map at every env object point (the queries, kept ones first), the chosen env
+        point marked: under show_dense the decision was made on the learner's own points, so the
+        marked point need not be this map's argmax."""
+        kq = int((query_index >= 0).sum())
+        chosen = int(np.flatnonzero(query_index[:kq] == int(action["point"]))[0])
+        return CriticMap(points_k3=obs["points"][query_index[:kq]], object_mask_k=np.ones(kq, np.float32),
+                         q_k=q[:kq], motion_k3=motion[:kq], chosen=chosen, chosen_env_index=int(action["point"]),
                          observation=obs, layout=self.layout)
 
 

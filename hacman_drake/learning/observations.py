@@ -47,6 +47,21 @@ def _subsample(obs: dict, valid: np.ndarray, obj: np.ndarray, cfg: ObsConfig,
     return out
 
 
+def env_point_queries(obs: dict) -> dict[str, np.ndarray]:
+    """Every valid object point of an env observation as queries (QUERY_KEYS, padded to its N
+    points, `query_index` the env index, -1 for padding), rounded as the learner's points are."""
+    valid = np.asarray(obs["valid"]) > 0.5
+    qi = np.flatnonzero(valid & (np.asarray(obs["object_mask"]) > 0.5))
+    n = len(valid)
+    out = {"query_points": np.zeros((n, 3), np.float32), "query_flow": np.zeros((n, 3), np.float32),
+           "query_valid": np.zeros(n, np.float32), "query_index": np.full(n, -1, np.int64)}
+    out["query_points"][: len(qi)] = np.asarray(obs["points"][qi], np.float16)
+    out["query_flow"][: len(qi)] = np.asarray(obs["flow"][qi], np.float16)
+    out["query_valid"][: len(qi)] = 1.0
+    out["query_index"][: len(qi)] = qi
+    return out
+
+
 def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator,
                    subsamples: int | None = None) -> dict[str, np.ndarray]:
     """Subsample object/background points; returns arrays + `index` (env index, -1 for padding).
@@ -66,16 +81,7 @@ def to_learner_obs(obs: dict, cfg: ObsConfig, rng: np.random.Generator,
     if "state" in obs:  # the state baselines' flat input (envs/action_modes.state_vector)
         out["state"] = np.asarray(obs["state"], np.float32).copy()
     if cfg.scores_env_points:  # every env object point, scored beside the subsample
-        qi = np.flatnonzero(obj)
-        n = len(valid)
-        out["query_points"] = np.zeros((n, 3), np.float32)
-        out["query_flow"] = np.zeros((n, 3), np.float32)
-        out["query_valid"] = np.zeros(n, np.float32)
-        out["query_index"] = np.full(n, -1, np.int64)
-        out["query_points"][: len(qi)] = np.asarray(obs["points"][qi], np.float16)
-        out["query_flow"][: len(qi)] = np.asarray(obs["flow"][qi], np.float16)
-        out["query_valid"][: len(qi)] = 1.0
-        out["query_index"][: len(qi)] = qi
+        out.update(env_point_queries(obs))
     if "primitive_valid" in obs:  # (N, P): each primitive's precondition at each point (several primitives)
         pv = np.asarray(obs["primitive_valid"], np.float32)
         size = len(out["valid"])

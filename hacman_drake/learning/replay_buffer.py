@@ -225,20 +225,37 @@ class ReplayBuffer:
     def _live(self, idx: np.ndarray) -> np.ndarray:
         return (self.slot_gen[self.t_slot[idx]] == self.t_gen[idx]).all(axis=1)
 
-    def _obs(self, slots: np.ndarray) -> dict[str, np.ndarray]:
-        unpack = lambda bits: np.unpackbits(bits, axis=1, count=self.n).astype(bool)  # noqa: E731
-        obj, valid = unpack(self.mask_bits[slots]), unpack(self.valid_bits[slots])
-        pts = decode_points(self.xyz[slots], self.box[slots], obj, valid)
-        flow = (apply_flow_map(pts, self.flow_map[slots], obj) if self.flow == "rigid"
-                else self.flow16[slots].astype(np.float32))
+    def _unpack(self, bits: np.ndarray) -> np.ndarray:
+        return np.unpackbits(bits, axis=1, count=self.n).astype(bool)
+
+    def _decode(self, slots: np.ndarray, obj: np.ndarray, valid: np.ndarray, idx: np.ndarray | None = None,
+                real: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Points, flow, masks (and primitive preconditions) of the stored observations, all of
+        their points, or only those at `idx` (B, k) with `real` False on padding slots (zeroed)."""
+        xyz = self.xyz[slots]
+        if idx is not None:
+            obj, valid, xyz = np.take_along_axis(obj, idx, 1) & real, real, np.take_along_axis(xyz, idx, 1)
+        pts = decode_points(xyz, self.box[slots], obj, valid)
+        if self.flow == "rigid":
+            flow = apply_flow_map(pts, self.flow_map[slots], obj)
+        elif idx is None:
+            flow = self.flow16[slots].astype(np.float32)
+        else:
+            flow = np.take_along_axis(self.flow16[slots], idx[..., None], 1).astype(np.float32) * valid[..., None]
         out = {"points": pts, "flow": flow, "object_mask": obj.astype(np.float32), "valid": valid.astype(np.float32)}
+        if self.num_primitives > 1:
+            bits = np.unpackbits(self.prim_bits[slots], axis=2, count=self.n).transpose(0, 2, 1)  # (B, n, P)
+            if idx is not None:
+                bits = np.take_along_axis(bits, idx[..., None], 1) * valid[..., None]
+            out["primitive_valid"] = bits.astype(np.float32)
+        return out
+
+    def _obs(self, slots: np.ndarray) -> dict[str, np.ndarray]:
+        out = self._decode(slots, self._unpack(self.mask_bits[slots]), self._unpack(self.valid_bits[slots]))
         if self.fps_sizes[0]:
             out["fps1"], out["fps2"] = self.fps1[slots].astype(np.int64), self.fps2[slots].astype(np.int64)
         if self.state_dim:
             out["state"] = self.state[slots].copy()
-        if self.num_primitives > 1:
-            bits = np.unpackbits(self.prim_bits[slots], axis=2, count=self.n)  # (B, P, n)
-            out["primitive_valid"] = bits.transpose(0, 2, 1).astype(np.float32)
         return out
 
     def _subsampled_obs(self, slots: np.ndarray, obs_cfg, rng: np.random.Generator,
@@ -247,23 +264,11 @@ class ReplayBuffer:
         decoding only the drawn points; values rounded to float16 as acting's subsample is."""
         from hacman_drake.learning.observations import draw_subsample
 
-        unpack = lambda bits: np.unpackbits(bits, axis=1, count=self.n).astype(bool)  # noqa: E731
-        valid = unpack(self.valid_bits[slots])
-        obj = unpack(self.mask_bits[slots]) & valid
+        obj, valid = self._unpack(self.mask_bits[slots]), self._unpack(self.valid_bits[slots])  # obj within valid
         idx, real, pos = draw_subsample(valid, obj, obs_cfg, rng, keep_b)
-        obj_k = np.take_along_axis(obj, idx, 1) & real
-        pts = decode_points(np.take_along_axis(self.xyz[slots], idx, 1), self.box[slots], obj_k, real)
-        if self.flow == "rigid":
-            flow = apply_flow_map(pts, self.flow_map[slots], obj_k)
-        else:
-            flow = np.take_along_axis(self.flow16[slots], idx[..., None], 1).astype(np.float32) * real[..., None]
-        f16 = lambda a: a.astype(np.float16).astype(np.float32)  # noqa: E731
-        out = {"points": f16(pts), "flow": f16(flow), "object_mask": obj_k.astype(np.float32),
-               "valid": real.astype(np.float32)}
-        if self.num_primitives > 1:
-            bits = np.unpackbits(self.prim_bits[slots], axis=2, count=self.n)  # (B, P, n)
-            pv = np.take_along_axis(bits.transpose(0, 2, 1), idx[..., None], 1)
-            out["primitive_valid"] = pv.astype(np.float32) * real[..., None]
+        out = self._decode(slots, obj, valid, idx, real)
+        for key in ("points", "flow"):
+            out[key] = out[key].astype(np.float16).astype(np.float32)
         return out, pos
 
     def _sample_idx(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
