@@ -42,6 +42,7 @@ from hacman_drake.learning import neighbours_cpu
 from hacman_drake.learning.observations import full_obs_config, to_learner_obs
 from hacman_drake.learning.replay_buffer import ReplayBuffer
 from hacman_drake.learning.runtime import tune_allocator
+from hacman_drake.learning.widen import WIDTH_KEYS, WidenError, widen_agent_state
 
 CSV_FIELDS = ["step", "episodes", "time_s", "steps_per_s", "updates", "train_success", "train_return",
               "train_final_distance", "eval_success", "eval_final_distance", "q_mean", "target_mean",
@@ -346,20 +347,26 @@ class Trainer:
         the keys that changed, are recorded in every checkpoint's meta."""
         folder, cfg, meta = ckpt.load_checkpoint_config(path, prefer="latest")
         changed = changed_values(cfg, self.cfg, ("network", "obs", "action"))
-        fixed = [k for k in changed if k not in OBSERVATION_KEYS]
+        widened = [k for k in changed if k in WIDTH_KEYS]
+        fixed = [k for k in changed if k not in OBSERVATION_KEYS and k not in WIDTH_KEYS]
         if fixed:
             raise ckpt.CheckpointError(f"--init-from {folder}: {', '.join(fixed)} differ from this run's config "
-                                       "(the networks, goal encoding and action must match); start from its "
-                                       "config (drop --config) or another checkpoint")
-        if with_buffer and changed:
+                                       "(the networks, goal encoding and action must match, but for wider "
+                                       "layers); start from its config (drop --config) or another checkpoint")
+        observed = [k for k in changed if k in OBSERVATION_KEYS]
+        if with_buffer and observed:
             raise ckpt.CheckpointError(f"--init-buffer: {folder}'s observations differ from this run's "
-                                       f"({', '.join(changed)}); its buffer cannot be reused, drop --init-buffer")
+                                       f"({', '.join(observed)}); its buffer cannot be reused, drop --init-buffer")
         try:
-            self.agent.load_state_dict(ckpt.load_trainer_state(folder)["agent"])
-            optimiser = True
+            state, optimiser = ckpt.load_trainer_state(folder)["agent"], True
         except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers
-            self.agent.load_state_dict(ckpt.load_weights(folder), weights_only=True)
-            optimiser = False
+            state, optimiser = ckpt.load_weights(folder), False
+        if widened:  # narrower checkpoint layers: widened, the same maps at the first step (learning/widen.py)
+            try:
+                state = widen_agent_state(state, self.agent, cfg.network)
+            except WidenError as err:
+                raise ckpt.CheckpointError(f"--init-from {folder}: {err}") from err
+        self.agent.load_state_dict(state, weights_only=not optimiser)
         self.agent.restart_actor_warmup()
         loaded = 0
         if with_buffer:
