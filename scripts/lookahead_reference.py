@@ -161,18 +161,17 @@ def run_worker(job: dict) -> list[dict]:
             dists, costs, after = [], [], []
             # Every candidate's command is built from this state's observation; the value cost renders
             # the states candidates lead to, which must not leak into the next candidate or the real step.
-            saved = (env._obs, env._flow, env._true_flow)
-            for a in cands:  # a success ends the step's search: any success ends the episode
-                command_id += 1
-                d, X1 = try_action(env, a, saved[0], X_model, seed, p_O, command_id)
-                dists.append(d)
-                costs.append(-np.inf if d < env.config.success_threshold else
-                             search_cost(job["cost"], d, X1, env.goal_pose, job["face_weight"]))
-                if job["cost"] == "value" and np.isfinite(costs[-1]):
-                    after.append((len(costs) - 1, to_learner_obs(env._observe(), obs_cfg, rng)))
-                if d < env.config.success_threshold:
-                    break
-            env._obs, env._flow, env._true_flow = saved
+            with env.what_if() as state_obs:
+                for a in cands:  # a success ends the step's search: any success ends the episode
+                    command_id += 1
+                    d, X1 = try_action(env, a, state_obs, X_model, seed, p_O, command_id)
+                    dists.append(d)
+                    costs.append(-np.inf if d < env.config.success_threshold else
+                                 search_cost(job["cost"], d, X1, env.goal_pose, job["face_weight"]))
+                    if job["cost"] == "value" and np.isfinite(costs[-1]):
+                        after.append((len(costs) - 1, to_learner_obs(env.observe(), obs_cfg, rng)))
+                    if d < env.config.success_threshold:
+                        break
             if after:  # reward of the push plus the critic's value of where it leads (TD3's target)
                 _, extra = policy.act([lo for _, lo in after], "greedy", rng)
                 for (i, _), q in zip(after, extra["q"]):

@@ -8,6 +8,7 @@ task/rules.py. Worlds are built once per object per process; a reset restores a 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses as dc
 import shutil
 import tempfile
@@ -297,6 +298,24 @@ class PoseAlignmentEnv(gym.Env):
     def scene_object_poses(self) -> list[np.ndarray]:
         """Ground-truth poses of the scene objects (clutter); empty without."""
         return self.backend.scene_object_poses()
+
+    @contextlib.contextmanager
+    def what_if(self):
+        """A search that runs candidate pushes in this env from its true state and renders the states
+        they lead to (scripts/lookahead_reference.py): yields the current observation in the env's
+        own layout (what commands are built from); on exit that observation and its goal flows are
+        current again, so nothing rendered inside leaks into the next real step. The object's pose
+        is the caller's to restore (`backend.reset`)."""
+        saved = (self._obs, self._flow, self._true_flow)
+        try:
+            yield saved[0]
+        finally:
+            self._obs, self._flow, self._true_flow = saved
+
+    def observe(self) -> dict[str, np.ndarray]:
+        """Render the backend's current state into an observation, as `step` returns it (inside
+        `what_if`, to score where a candidate push led)."""
+        return self._observe()
 
     def _observe(self) -> dict[str, np.ndarray]:
         observation: Observation = self.backend.observe()
