@@ -23,6 +23,7 @@ def _batch(cfg, seed=0):
     return batch_to_tensors(make_raw(cfg, n_obj, n_bg), cfg, torch.device("cpu"))
 
 
+@pytest.mark.slow  # ~100 s of compiling on a 2-core CPU; train.compile=auto compiles only where bf16 is native
 def test_compiled_networks_match_eager_and_leave_the_weights_alone(tiny_cfg):
     cfg = apply_overrides(tiny_cfg, ["algo.policy_delay=1"])
     torch.manual_seed(0)
