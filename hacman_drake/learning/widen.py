@@ -71,9 +71,9 @@ def input_segments(kind: str, old: NetworkConfig, new: NetworkConfig, in_feature
     return segs
 
 
-def check_widths(old: NetworkConfig, new: NetworkConfig) -> list[str]:
-    """The width keys that differ; raises where a layer narrows or the depth changes."""
-    changed = []
+def check_widths(old: NetworkConfig, new: NetworkConfig) -> None:
+    """Raises where a layer narrows, the depth changes, or the networks have no per-point maps."""
+    changed = False
     for key in WIDTH_KEYS:
         path = key.split(".")[1:]
         o, n = old, new
@@ -84,10 +84,9 @@ def check_widths(old: NetworkConfig, new: NetworkConfig) -> list[str]:
         if len(o) != len(n) or any(b < a for a, b in zip(o, n)):
             raise WidenError(f"{key}: {list(o)} -> {list(n)}; a checkpoint can only be widened (same number of "
                              "layers, each at least as wide)")
-        changed.append(key)
+        changed = True
     if new.point_features != "segmentation" and changed:
         raise WidenError("widening is for the segmentation (per-point) networks only")
-    return changed
 
 
 def _embed(old_t: torch.Tensor, new_t: torch.Tensor, rows: int | None, cols: list[tuple[int, int, int]] | None,
@@ -112,44 +111,42 @@ def _col_map(segs: Segments) -> list[tuple[int, int, int]]:
     return cols
 
 
+def _widen(key: str, old_t: torch.Tensor, template: torch.Tensor, segs: dict[str, Segments],
+           fill_new_inputs: float = 0.0) -> torch.Tensor:
+    """One parameter-shaped tensor of the wider module: `old_t` in its old rows and columns, the rest
+    from `template`, and the old rows' entries for new inputs at `fill_new_inputs`."""
+    if old_t.shape == template.shape:
+        return old_t.clone()
+    module, name = key.rsplit(".", 1)
+    if name != "weight":  # a bias: its old units come first
+        return _embed(old_t, template, None, None)
+    if module not in segs:
+        raise WidenError(f"{key}: no input layout for a widened layer {tuple(old_t.shape)} -> {tuple(template.shape)}")
+    return _embed(old_t, template, old_t.shape[0], _col_map(segs[module]), fill_new_inputs)
+
+
 def widen_state(old_sd: dict[str, torch.Tensor], new_sd: dict[str, torch.Tensor], segs: dict[str, Segments]
                 ) -> dict[str, torch.Tensor]:
     """A module state dict of the wider module: old weights in place, the old units' weights from new
     inputs zero, the new units' weights as in `new_sd` (the wider module's fresh initialisation)."""
-    out = {}
-    for key, new_t in new_sd.items():
-        old_t = old_sd[key]
-        if old_t.shape == new_t.shape:
-            out[key] = old_t.clone()
-            continue
-        module, name = key.rsplit(".", 1)
-        if name == "weight":
-            if module not in segs:
-                raise WidenError(f"{key}: no input layout for a widened layer {tuple(old_t.shape)} -> {tuple(new_t.shape)}")
-            out[key] = _embed(old_t, new_t, old_t.shape[0], _col_map(segs[module]))
-        else:
-            out[key] = _embed(old_t, new_t, None, None)
-    return out
+    return {key: _widen(key, old_sd[key], new_t, segs) for key, new_t in new_sd.items()}
 
 
-def widen_optimiser(old_opt: dict, new_opt: dict, old_params: list[tuple[str, torch.Tensor]],
-                    new_params: list[tuple[str, torch.Tensor]], segs: dict[str, Segments]) -> dict:
-    """Adam's state for the wider parameters: the old entries in place; a new entry's first moment 0 and
-    its second moment the mean of its tensor's old ones, so its first steps are about lr in size
-    (zero would make them ~3 lr: at a late step Adam's bias correction is ~1)."""
+def widen_optimiser(old_opt: dict, names: list[str], old_sd: dict[str, torch.Tensor],
+                    new_sd: dict[str, torch.Tensor], segs: dict[str, Segments]) -> dict:
+    """Adam's state for the wider parameters (`names`, in the optimiser's order): the old entries in
+    place; a new entry's first moment 0 and its second moment the mean of its tensor's old ones, so
+    its first steps are about lr in size (zero would make them ~3 lr: at a late step Adam's bias
+    correction is ~1)."""
     state = {}
-    for i, ((name, p_old), (_, p_new)) in enumerate(zip(old_params, new_params)):
+    for i, name in enumerate(names):
         if i not in old_opt["state"]:
             continue
         s = dict(old_opt["state"][i])
-        if p_old.shape != p_new.shape:
-            module, kind = name.rsplit(".", 1)
-            cols = _col_map(segs[module]) if kind == "weight" else None
-            rows = p_old.shape[0] if cols is not None else None
-            m, v = s["exp_avg"], s["exp_avg_sq"]
-            s["exp_avg"] = _embed(m, torch.zeros_like(p_new), rows, cols)
-            s["exp_avg_sq"] = _embed(v, torch.full_like(p_new, float(v.mean())), rows, cols,
-                                     fill_new_inputs=float(v.mean()))
+        m, v, template = s["exp_avg"], s["exp_avg_sq"], new_sd[name]
+        s["exp_avg"] = _widen(name, m, torch.zeros_like(template), segs)
+        v_mean = float(v.mean())
+        s["exp_avg_sq"] = _widen(name, v, torch.full_like(template, v_mean), segs, fill_new_inputs=v_mean)
         state[i] = s
     return {"state": state, "param_groups": old_opt["param_groups"]}
 
@@ -181,8 +178,7 @@ def widen_agent_state(sd: dict, agent, old: NetworkConfig) -> dict:
         for key in keys:
             if key in sd:
                 out[key] = widen_state(sd[key], fresh, segs)
-        if opt_key in sd:
-            old_shapes = [(n, sd[kind][n]) for n, _ in module.named_parameters()]
-            out[opt_key] = widen_optimiser(sd[opt_key], getattr(agent, opt_key).state_dict(), old_shapes,
-                                           list(module.named_parameters()), segs)
+        if opt_key in sd:  # the optimiser holds module.parameters(), in this order
+            names = [n for n, _ in module.named_parameters()]
+            out[opt_key] = widen_optimiser(sd[opt_key], names, sd[kind], fresh, segs)
     return out
