@@ -343,8 +343,10 @@ class Trainer:
         """Networks (and optimisers, when it is resumable) of another run's latest checkpoint, and its
         replay buffer with `with_buffer`. The networks and action must be this run's; the observation
         keys (`OBSERVATION_KEYS`: point counts, sampling plan, precision) may differ, as a fine-tune at
-        a denser observation, but then the buffer cannot follow. Counters start at 0; the origin, and
-        the keys that changed, are recorded in every checkpoint's meta."""
+        a denser observation. A buffer of learner subsamples cannot follow it there (its points and
+        FPS plans are the old size); one of whole env observations (`algo.replay_resample` in both
+        runs) can, because each update draws its subsamples at this run's counts. Counters start at
+        0; the origin, and the keys that changed, are recorded in every checkpoint's meta."""
         folder, cfg, meta = ckpt.load_checkpoint_config(path, prefer="latest")
         changed = changed_values(cfg, self.cfg, ("network", "obs", "action"))
         widened = [k for k in changed if k in WIDTH_KEYS]
@@ -354,9 +356,12 @@ class Trainer:
                                        "(the networks, goal encoding and action must match, but for wider "
                                        "layers); start from its config (drop --config) or another checkpoint")
         observed = [k for k in changed if k in OBSERVATION_KEYS]
-        if with_buffer and observed:
+        whole = cfg.algo.replay_resample and self.cfg.algo.replay_resample  # buffers of whole env observations
+        if with_buffer and observed and not whole:
             raise ckpt.CheckpointError(f"--init-buffer: {folder}'s observations differ from this run's "
-                                       f"({', '.join(observed)}); its buffer cannot be reused, drop --init-buffer")
+                                       f"({', '.join(observed)}); its buffer of learner subsamples cannot be "
+                                       "reused, drop --init-buffer (a buffer of whole observations, "
+                                       "algo.replay_resample in both runs, could follow)")
         try:
             state, optimiser = ckpt.load_trainer_state(folder)["agent"], True
         except ckpt.CheckpointError:  # an evaluation checkpoint: weights only, fresh optimisers

@@ -120,6 +120,26 @@ def test_a_run_stores_whole_observations_and_updates_on_fresh_subsamples(tmp_pat
                                      "init_buffer": True}))
 
 
+def test_a_buffer_of_whole_observations_follows_a_fine_tune_to_a_denser_subsample(tmp_path):
+    """`--init-from A --init-buffer --set obs.num_object_points=...` with replay_resample in both runs:
+    A's whole observations are replayed at B's point counts, and B learns on them from its first step."""
+    cfg_a = apply_overrides(named_config("cpu-small"), RUN)
+    opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "a", total_steps=12, num_workers=2,
+                      processes=False, progress=False, tensorboard=False)
+    a = Trainer(cfg_a, opts)
+    a.run()
+    denser = apply_overrides(cfg_a, ["obs.num_object_points=16", "obs.num_background_points=16"])
+    b = Trainer(denser, RunOptions(**{**opts.__dict__, "out_dir": tmp_path / "b", "total_steps": 4,
+                                      "init_from": tmp_path / "a", "init_buffer": True}))
+    assert len(b.buffer) == len(a.buffer) == 12
+    assert b.init_record["buffer_transitions"] == 12
+    assert b.init_record["changed"]["obs.num_object_points"] == [8, 16]
+    s = b.buffer.sample_subsampled(8, np.random.default_rng(0), denser.obs)
+    assert s["obs"]["valid"].shape == (8, 32) and s["obs"]["object_mask"][:, :16].all()
+    b.run()
+    assert b.env_steps == 4 and len(b.buffer) == 16 and b.agent.critic_updates > 0
+
+
 def test_replay_resample_refuses_a_buffer_of_subsamples_and_what_it_cannot_redraw(tmp_path):
     plain = apply_overrides(named_config("cpu-small"), [r for r in RUN if "replay_resample" not in r])
     opts = RunOptions(variant="toy-planar", out_dir=tmp_path / "a", total_steps=8, num_workers=2,
