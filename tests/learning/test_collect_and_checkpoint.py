@@ -264,7 +264,7 @@ def test_a_run_fine_tunes_another_runs_networks_at_a_denser_observation(tmp_path
     capsys.readouterr()
     assert cli.main(["train", "--variant", "toy-planar", "--steps", "10", "--out", str(tmp_path / "c"),
                      "--init-from", str(a), "--init-buffer", *denser, *CLI_COMMON]) == 2
-    assert "cannot be reused" in capsys.readouterr().err
+    assert "buffer of learner subsamples cannot be reused" in capsys.readouterr().err
 
 
 def test_resume_may_change_how_a_run_uses_the_machine_but_not_what_it_learns(tmp_path, tiny_cfg, capsys):
